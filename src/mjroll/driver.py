@@ -1,0 +1,242 @@
+"""Cycle-following driver: feedforward on the trace plus PI feedback on the speed error.
+
+The driver turns a speed trace into a total wheel torque demand, then splits it into drive
+torque at the driven wheels and brake torque at all wheels.
+
+Total longitudinal force demand (all quantities SI)::
+
+    F = m_eff * a_ref(t + t_p) + F_roll + c_drag * v_ref^2        (feedforward, road load)
+        + k_p * (v_ref - v) + k_i * integral(v_ref - v) dt         (PI feedback)
+    T = F * R                                                      (total wheel torque)
+
+with ``m_eff = m + I_wheels / R^2`` the translational mass plus the wheels' spin inertia
+reduced to the ground, ``F_roll = rrc * m * g`` an estimate of the rolling resistance and
+``c_drag = rho * cd * A / 2`` (zero when drag is off). ``t_p`` is a small preview that
+makes up for the lag of the driveline and tyre (relaxation length). ``T > 0`` goes to the
+driven wheels in equal shares (open differentials); ``T < 0`` becomes brake torque, split
+front/rear by the brake balance, equal left/right. While the trace stands still the driver
+holds the car with ``hold_brake_Nm`` in total and keeps the integrator at zero.
+
+The feedback gains follow from a closed-loop bandwidth ``omega_c`` on the point mass:
+``k_p = m_eff * omega_c`` and ``k_i = k_p * omega_c / 4`` (the PI zero a quarter of the
+crossover below it), which keeps the phase margin large against the few tens of
+milliseconds of driveline and tyre lag.
+
+Hot path: :meth:`Driver.command` uses plain floats and a cursor into the trace table
+(time only moves forward), no numpy.
+"""
+
+from __future__ import annotations
+
+import bisect
+import math
+from dataclasses import dataclass
+
+from mjroll.errors import InputError
+
+G_MPS2 = 9.81
+
+DRIVEN_AXLES = ("front", "rear", "all")
+
+
+@dataclass(frozen=True)
+class DriverParams:
+    """Driver settings (SI). See the module docstring for the control law.
+
+    Parameters
+    ----------
+    mass_kg : vehicle mass (chassis and unsprung), kg.
+    wheel_radius_m : rolling radius used to turn force into torque, m.
+    wheel_inertia_kgm2 : spin inertia of ONE wheel, kg m^2 (all four are counted).
+    rrc : rolling resistance coefficient used in the feedforward (estimate), -.
+    drag_coeff_Ns2pm2 : rho * cd * A / 2, N s^2/m^2 (0 when drag is off).
+    bandwidth_radps : closed-loop bandwidth omega_c of the speed loop, rad/s.
+    preview_s : how far ahead the feedforward reads the trace's acceleration, s.
+    driven : "front", "rear" or "all".
+    brake_front_share : share of the brake torque at the front axle, 0..1.
+    hold_brake_Nm : total brake torque while the trace stands still, N m.
+    max_drive_Nm : limit of the total drive torque, N m.
+    max_brake_Nm : limit of the total brake torque, N m.
+    """
+
+    mass_kg: float
+    wheel_radius_m: float
+    wheel_inertia_kgm2: float = 1.2
+    rrc: float = 0.009
+    drag_coeff_Ns2pm2: float = 0.0
+    bandwidth_radps: float = 4.0
+    preview_s: float = 0.05
+    driven: str = "front"
+    brake_front_share: float = 0.65
+    hold_brake_Nm: float = 2000.0
+    max_drive_Nm: float = 8000.0
+    max_brake_Nm: float = 12000.0
+
+    def __post_init__(self):
+        for name in ("mass_kg", "wheel_radius_m", "bandwidth_radps"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"must be a positive number, got {value!r}", source=name)
+        for name in ("wheel_inertia_kgm2", "rrc", "drag_coeff_Ns2pm2", "preview_s",
+                     "hold_brake_Nm", "max_drive_Nm", "max_brake_Nm"):
+            value = getattr(self, name)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise InputError(f"must be a non-negative number, got {value!r}", source=name)
+        if self.driven not in DRIVEN_AXLES:
+            raise InputError(f"must be one of {', '.join(DRIVEN_AXLES)}, got {self.driven!r}",
+                             source="driven")
+        if not 0.0 <= self.brake_front_share <= 1.0:
+            raise InputError(f"must be within 0..1, got {self.brake_front_share!r}",
+                             source="brake_front_share")
+
+    @property
+    def effective_mass_kg(self) -> float:
+        return self.mass_kg + 4.0 * self.wheel_inertia_kgm2 / self.wheel_radius_m ** 2
+
+    def drive_shares(self) -> tuple[float, float, float, float]:
+        """Share of the drive torque at FL, FR, RL, RR."""
+        if self.driven == "front":
+            return (0.5, 0.5, 0.0, 0.0)
+        if self.driven == "rear":
+            return (0.0, 0.0, 0.5, 0.5)
+        return (0.25, 0.25, 0.25, 0.25)
+
+    def brake_shares(self) -> tuple[float, float, float, float]:
+        """Share of the brake torque at FL, FR, RL, RR."""
+        f = 0.5 * self.brake_front_share
+        r = 0.5 * (1.0 - self.brake_front_share)
+        return (f, f, r, r)
+
+
+class Trace:
+    """A piecewise-linear speed trace read with plain floats and a forward-moving cursor.
+
+    ``speed(t)`` interpolates linearly; ``accel(t)`` is the slope of the segment that holds
+    ``t`` (so it jumps at the samples, as the trace's own acceleration does). Before the
+    first sample and after the last, the end values are held (acceleration zero).
+    """
+
+    def __init__(self, time_s, speed_mps):
+        t = [float(x) for x in time_s]
+        v = [float(x) for x in speed_mps]
+        if len(t) < 2 or len(t) != len(v):
+            raise InputError("a trace needs at least two (time, speed) samples", source="cycle")
+        for i in range(1, len(t)):
+            if not t[i] > t[i - 1]:
+                raise InputError("time must increase", source="cycle", where=f"sample {i}")
+        self._t = t
+        self._v = v
+        self._slope = [(v[i + 1] - v[i]) / (t[i + 1] - t[i]) for i in range(len(t) - 1)]
+        self._i = 0
+        self.t_end_s = t[-1]
+        self.t_start_s = t[0]
+
+    def _seek(self, t: float) -> int:
+        i = self._i
+        tt = self._t
+        n = len(tt) - 2
+        if t < tt[i]:
+            i = max(0, bisect.bisect_right(tt, t) - 1)
+        else:
+            while i < n and t >= tt[i + 1]:
+                i += 1
+        self._i = i
+        return i
+
+    def speed(self, t: float) -> float:
+        tt = self._t
+        if t <= tt[0]:
+            return self._v[0]
+        if t >= tt[-1]:
+            return self._v[-1]
+        i = self._seek(t)
+        return self._v[i] + self._slope[i] * (t - tt[i])
+
+    def accel(self, t: float) -> float:
+        tt = self._t
+        if t < tt[0] or t >= tt[-1]:
+            return 0.0
+        return self._slope[self._seek(t)]
+
+    def standing(self, t: float) -> bool:
+        """True while the trace stands still at ``t`` (zero speed, not about to move off)."""
+        tt = self._t
+        if t >= tt[-1]:
+            return self._v[-1] == 0.0
+        if t < tt[0]:
+            return self._v[0] == 0.0
+        i = self._seek(t)
+        return self._v[i] == 0.0 and self._v[i + 1] == 0.0
+
+
+class Driver:
+    """Speed-trace follower. ``command(t_s, v_mps, dt_s)`` returns total (drive, brake) torque.
+
+    ``cycle`` is anything with ``time_s`` and ``speed_mps`` arrays (a
+    :class:`mjroll.cycles.Cycle`) or a :class:`Trace`.
+    """
+
+    def __init__(self, cycle, params: DriverParams):
+        self.params = params
+        self.trace = cycle if isinstance(cycle, Trace) else Trace(cycle.time_s, cycle.speed_mps)
+        p = params
+        self._m_eff = p.effective_mass_kg
+        self._f_roll = p.rrc * p.mass_kg * G_MPS2
+        self._cd = p.drag_coeff_Ns2pm2
+        self._R = p.wheel_radius_m
+        self._kp = self._m_eff * p.bandwidth_radps
+        self._ki = self._kp * p.bandwidth_radps / 4.0
+        self._preview = p.preview_s
+        self._integral = 0.0
+        # anti-windup: the integrator never asks for more than this force
+        self._int_max = 0.3 * p.mass_kg * G_MPS2
+        self.last_target_mps = 0.0
+
+    def reset(self) -> None:
+        self._integral = 0.0
+
+    def target_speed(self, t_s: float) -> float:
+        return self.trace.speed(t_s)
+
+    def command(self, t_s: float, v_mps: float, dt_s: float) -> tuple[float, float]:
+        """Total drive torque (>= 0) and total brake torque (>= 0), N m, at time ``t_s``."""
+        tr = self.trace
+        v_ref = tr.speed(t_s)
+        self.last_target_mps = v_ref
+        if tr.standing(t_s) and v_mps < 0.5:
+            self._integral = 0.0
+            return 0.0, self.params.hold_brake_Nm
+        err = v_ref - v_mps
+        a_ff = tr.accel(t_s + self._preview)
+        f = (self._m_eff * a_ff + self._f_roll + self._cd * v_ref * v_ref
+             + self._kp * err)
+        integ = self._integral + self._ki * err * dt_s
+        if integ > self._int_max:
+            integ = self._int_max
+        elif integ < -self._int_max:
+            integ = -self._int_max
+        self._integral = integ
+        torque = (f + integ) * self._R
+        if torque >= 0.0:
+            if torque > self.params.max_drive_Nm:
+                torque = self.params.max_drive_Nm
+            return torque, 0.0
+        brake = -torque
+        if brake > self.params.max_brake_Nm:
+            brake = self.params.max_brake_Nm
+        return 0.0, brake
+
+
+def tracking_stats(time_s, speed_mps, target_mps) -> dict:
+    """Speed-tracking figures: max |v - v_target| and RMS, both in km/h (human units)."""
+    n = len(time_s)
+    if n == 0:
+        return {"tracking_max_abs_kmh": 0.0, "tracking_rms_kmh": 0.0}
+    sq = 0.0
+    mx = 0.0
+    for v, r in zip(speed_mps, target_mps):
+        e = abs(float(v) - float(r))
+        sq += e * e
+        if e > mx:
+            mx = e
+    return {"tracking_max_abs_kmh": mx * 3.6, "tracking_rms_kmh": math.sqrt(sq / n) * 3.6}
