@@ -1,0 +1,421 @@
+"""Vehicle definition: a TOML file holding everything the vehicle models need.
+
+The built-in default (``mjroll/data/suv.toml``) is the midsize SUV of Davari, Jerrelind and
+Stensson Trigell (2017), Tables 2, 3 and 5. A user file has the same layout::
+
+    name = "..."
+    [body]        mass_kg, ixx_kgm2, iyy_kgm2, izz_kgm2, cg_height_m,
+                  cg_to_front_axle_m, cg_to_rear_axle_m                     (all required)
+    [axle.front]  stiffness_N_per_m, damping_Ns_per_m                       (required)
+                  unsprung_mass_kg, track_m                                 (optional)
+    [axle.rear]   same as [axle.front]
+    [wheel]       spin_inertia_kgm2, unloaded_radius_m                      (optional)
+    [tyre]        model (optional), [tyre.params] keyword arguments of mjroll.tyre.get_model
+    [driveline]   driven_axle ("front" | "rear" | "all"), brake_front_share (optional)
+    [aero]        enabled (bool), cda_m2, air_density_kgpm3                 (optional)
+
+Suspension rates and damping are per wheel (the half-car uses 2 k_f, 2 c_f per axle, as the
+paper's Table 3). ``mass_kg`` is the whole vehicle (the half-car's m); the multibody body is
+``sprung_mass_kg = mass_kg - sum of the unsprung masses``. Optional keys take the default
+vehicle's values. Unknown keys, missing required keys, wrong types and non-physical values
+raise :class:`mjroll.errors.InputError` naming the file and the key.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+from mjroll.errors import InputError
+
+GRAVITY_MPS2 = 9.81  # the paper's value (static axle loads 10 085 N / 8 907 N)
+
+DEFAULT_VEHICLE_FILE = Path(__file__).resolve().parent / "data" / "suv.toml"
+
+DRIVEN_AXLES = ("front", "rear", "all")
+CORNERS = ("FL", "FR", "RL", "RR")
+
+
+@dataclass(frozen=True)
+class Axle:
+    """Per-axle data; rates and masses are per wheel / per corner."""
+
+    stiffness_N_per_m: float
+    damping_Ns_per_m: float
+    unsprung_mass_kg: float
+    track_m: float
+
+
+@dataclass(frozen=True)
+class TyreSpec:
+    """Tyre model name and its keyword parameters (a tuple of pairs, so it stays hashable)."""
+
+    model: str
+    params: tuple[tuple[str, Any], ...] = ()
+    unloaded_radius_m: float = 0.367
+
+    def kwargs(self) -> dict[str, Any]:
+        return dict(self.params)
+
+
+@dataclass(frozen=True)
+class Aero:
+    """Aerodynamic drag F = 0.5 rho CdA v^2; off by default (the paper studies rolling loss)."""
+
+    enabled: bool = False
+    cda_m2: float = 0.95
+    air_density_kgpm3: float = 1.2
+
+
+@dataclass(frozen=True)
+class Vehicle:
+    """A vehicle for the half-car and multibody models (SI units, ISO 8855 axes)."""
+
+    name: str
+    mass_kg: float
+    ixx_kgm2: float
+    iyy_kgm2: float
+    izz_kgm2: float
+    cg_height_m: float
+    lf_m: float  # CG to front axle
+    lr_m: float  # CG to rear axle
+    front: Axle
+    rear: Axle
+    wheel_spin_inertia_kgm2: float
+    tyre: TyreSpec
+    driven_axle: str = "front"
+    brake_front_share: float = 0.65
+    aero: Aero = field(default_factory=Aero)
+    source: str = field(default="builtin", compare=False)
+
+    # --- derived quantities ------------------------------------------------------------
+    @property
+    def wheelbase_m(self) -> float:
+        return self.lf_m + self.lr_m
+
+    @property
+    def unsprung_mass_kg(self) -> float:
+        return 2.0 * (self.front.unsprung_mass_kg + self.rear.unsprung_mass_kg)
+
+    @property
+    def sprung_mass_kg(self) -> float:
+        return self.mass_kg - self.unsprung_mass_kg
+
+    def static_axle_loads_N(self, g_mps2: float = GRAVITY_MPS2) -> tuple[float, float]:
+        """Static axle loads (front, rear) [N]: m g l_r / L and m g l_f / L."""
+        w = self.mass_kg * g_mps2 / self.wheelbase_m
+        return w * self.lr_m, w * self.lf_m
+
+    def static_wheel_loads_N(self, g_mps2: float = GRAVITY_MPS2) -> dict[str, float]:
+        """Static wheel loads [N] by corner (each axle load split equally)."""
+        f, r = self.static_axle_loads_N(g_mps2)
+        return {"FL": f / 2, "FR": f / 2, "RL": r / 2, "RR": r / 2}
+
+    def axle(self, corner_or_axle: str) -> Axle:
+        return self.front if corner_or_axle.upper().startswith("F") else self.rear
+
+    def with_tyre_model(self, model: str, **params) -> "Vehicle":
+        """A copy with another tyre model (``params`` replace the old model's parameters)."""
+        return replace(self, tyre=replace(self.tyre, model=model,
+                                          params=tuple(sorted(params.items()))))
+
+    # --- serialisation -------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        """The vehicle in the TOML file's layout (``load_vehicle`` reads it back)."""
+        return {
+            "name": self.name,
+            "body": {
+                "mass_kg": self.mass_kg,
+                "ixx_kgm2": self.ixx_kgm2,
+                "iyy_kgm2": self.iyy_kgm2,
+                "izz_kgm2": self.izz_kgm2,
+                "cg_height_m": self.cg_height_m,
+                "cg_to_front_axle_m": self.lf_m,
+                "cg_to_rear_axle_m": self.lr_m,
+            },
+            "axle": {
+                side: {
+                    "stiffness_N_per_m": a.stiffness_N_per_m,
+                    "damping_Ns_per_m": a.damping_Ns_per_m,
+                    "unsprung_mass_kg": a.unsprung_mass_kg,
+                    "track_m": a.track_m,
+                }
+                for side, a in (("front", self.front), ("rear", self.rear))
+            },
+            "wheel": {
+                "spin_inertia_kgm2": self.wheel_spin_inertia_kgm2,
+                "unloaded_radius_m": self.tyre.unloaded_radius_m,
+            },
+            "tyre": {"model": self.tyre.model, "params": self.tyre.kwargs()},
+            "driveline": {
+                "driven_axle": self.driven_axle,
+                "brake_front_share": self.brake_front_share,
+            },
+            "aero": {
+                "enabled": self.aero.enabled,
+                "cda_m2": self.aero.cda_m2,
+                "air_density_kgpm3": self.aero.air_density_kgpm3,
+            },
+        }
+
+    def derived(self) -> dict:
+        """Derived figures for summaries (``mjroll vehicle show``)."""
+        f, r = self.static_axle_loads_N()
+        return {
+            "wheelbase_m": self.wheelbase_m,
+            "sprung_mass_kg": self.sprung_mass_kg,
+            "static_axle_load_front_N": f,
+            "static_axle_load_rear_N": r,
+            "load_transfer_N_per_mps2": self.mass_kg * self.cg_height_m / self.wheelbase_m,
+            "gravity_mps2": GRAVITY_MPS2,
+        }
+
+    def to_toml(self) -> str:
+        """The vehicle as a TOML file (same layout as the input)."""
+        d = self.to_dict()
+        lines = [f"name = {_toml_value(d['name'])}", ""]
+
+        def table(header: str, items: dict):
+            lines.append(f"[{header}]")
+            for k, v in items.items():
+                if not isinstance(v, dict):
+                    lines.append(f"{k} = {_toml_value(v)}")
+            lines.append("")
+
+        table("body", d["body"])
+        table("axle.front", d["axle"]["front"])
+        table("axle.rear", d["axle"]["rear"])
+        table("wheel", d["wheel"])
+        table("tyre", {"model": d["tyre"]["model"]})
+        table("tyre.params", d["tyre"]["params"])
+        table("driveline", d["driveline"])
+        table("aero", d["aero"])
+        return "\n".join(lines)
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+
+
+# --- schema ------------------------------------------------------------------------------
+# key -> (kind, constraint). kinds: "pos" (> 0), "nonneg" (>= 0), "share" (0..1),
+# "str", "bool", "axle" (a DRIVEN_AXLES member), "table" (free keyword table).
+_BODY = {
+    "mass_kg": "pos", "ixx_kgm2": "pos", "iyy_kgm2": "pos", "izz_kgm2": "pos",
+    "cg_height_m": "pos", "cg_to_front_axle_m": "pos", "cg_to_rear_axle_m": "pos",
+}
+_AXLE_REQUIRED = {"stiffness_N_per_m": "pos", "damping_Ns_per_m": "nonneg"}
+_AXLE_OPTIONAL = {"unsprung_mass_kg": "nonneg", "track_m": "pos"}
+_WHEEL = {"spin_inertia_kgm2": "pos", "unloaded_radius_m": "pos"}
+_DRIVELINE = {"driven_axle": "axle", "brake_front_share": "share"}
+_AERO = {"enabled": "bool", "cda_m2": "nonneg", "air_density_kgpm3": "pos"}
+_TOP = ("name", "body", "axle", "wheel", "tyre", "driveline", "aero")
+
+
+class _Reader:
+    def __init__(self, source: str):
+        self.source = source
+
+    def fail(self, key: str, message: str):
+        raise InputError(message, source=self.source, where=f"key {key}")
+
+    def table(self, data: dict, key: str, required: bool) -> dict:
+        if key.split(".")[-1] not in data:
+            if required:
+                self.fail(key, "missing required table")
+            return {}
+        value = data[key.split(".")[-1]]
+        if not isinstance(value, dict):
+            self.fail(key, f"must be a table, not {_type_name(value)}")
+        return value
+
+    def check_keys(self, table: dict, prefix: str, allowed) -> None:
+        for k in table:
+            if k not in allowed:
+                near = ", ".join(sorted(allowed))
+                self.fail(f"{prefix}{k}", f"unknown key (allowed here: {near})")
+
+    def value(self, table: dict, prefix: str, key: str, kind: str, default=None, required=False):
+        full = f"{prefix}{key}"
+        if key not in table:
+            if required:
+                self.fail(full, "missing required key")
+            return default
+        v = table[key]
+        if kind in ("pos", "nonneg", "share"):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                self.fail(full, f"must be a number, not {_type_name(v)}")
+            v = float(v)
+            if not math.isfinite(v):
+                self.fail(full, f"must be finite, got {v}")
+            if kind == "pos" and v <= 0.0:
+                self.fail(full, f"must be > 0, got {v:g}")
+            if kind == "nonneg" and v < 0.0:
+                self.fail(full, f"must be >= 0, got {v:g}")
+            if kind == "share" and not 0.0 <= v <= 1.0:
+                self.fail(full, f"must be between 0 and 1, got {v:g}")
+            return v
+        if kind == "bool":
+            if not isinstance(v, bool):
+                self.fail(full, f"must be true or false, not {_type_name(v)}")
+            return v
+        if kind == "str":
+            if not isinstance(v, str) or not v.strip():
+                self.fail(full, "must be a non-empty string")
+            return v
+        if kind == "axle":
+            if not isinstance(v, str) or v.lower() not in DRIVEN_AXLES:
+                self.fail(full, f"must be one of {', '.join(DRIVEN_AXLES)}, got {v!r}")
+            return v.lower()
+        raise AssertionError(kind)
+
+
+def _type_name(v) -> str:
+    return {bool: "a boolean", str: "a string", int: "an integer", float: "a number",
+            dict: "a table", list: "an array"}.get(type(v), type(v).__name__)
+
+
+def vehicle_from_dict(data: dict, source: str = "<dict>", base: Vehicle | None = None) -> Vehicle:
+    """Build and validate a :class:`Vehicle` from the TOML layout (see the module docstring).
+
+    Optional keys missing from ``data`` take their values from ``base`` (the default vehicle
+    when ``base`` is None and ``data`` is not the default file itself).
+    """
+    r = _Reader(source)
+    if not isinstance(data, dict):
+        raise InputError("a vehicle file must be a TOML table", source=source)
+    r.check_keys(data, "", _TOP)
+    name = r.value(data, "", "name", "str", default=Path(source).stem if base else "vehicle")
+
+    body = r.table(data, "body", required=True)
+    r.check_keys(body, "body.", _BODY)
+    b = {k: r.value(body, "body.", k, kind, required=True) for k, kind in _BODY.items()}
+
+    axle_tab = r.table(data, "axle", required=True)
+    r.check_keys(axle_tab, "axle.", ("front", "rear"))
+    axles = {}
+    for side in ("front", "rear"):
+        t = r.table(axle_tab, f"axle.{side}", required=True)
+        prefix = f"axle.{side}."
+        r.check_keys(t, prefix, {**_AXLE_REQUIRED, **_AXLE_OPTIONAL})
+        base_axle = getattr(base, side) if base else None
+        axles[side] = Axle(
+            stiffness_N_per_m=r.value(t, prefix, "stiffness_N_per_m", "pos", required=True),
+            damping_Ns_per_m=r.value(t, prefix, "damping_Ns_per_m", "nonneg", required=True),
+            unsprung_mass_kg=r.value(t, prefix, "unsprung_mass_kg", "nonneg",
+                                     default=base_axle.unsprung_mass_kg if base else None,
+                                     required=base is None),
+            track_m=r.value(t, prefix, "track_m", "pos",
+                            default=base_axle.track_m if base else None, required=base is None),
+        )
+
+    wheel = r.table(data, "wheel", required=base is None)
+    r.check_keys(wheel, "wheel.", _WHEEL)
+    spin = r.value(wheel, "wheel.", "spin_inertia_kgm2", "pos",
+                   default=base.wheel_spin_inertia_kgm2 if base else None, required=base is None)
+    radius = r.value(wheel, "wheel.", "unloaded_radius_m", "pos",
+                     default=base.tyre.unloaded_radius_m if base else None,
+                     required=base is None)
+
+    tyre_tab = r.table(data, "tyre", required=base is None)
+    r.check_keys(tyre_tab, "tyre.", ("model", "params"))
+    model = r.value(tyre_tab, "tyre.", "model", "str",
+                    default=base.tyre.model if base else None, required=base is None)
+    model = model.lower()
+    _check_tyre_model(r, model)
+    params = r.table(tyre_tab, "tyre.params", required=False)
+    if "model" not in tyre_tab and "params" not in tyre_tab and base is not None:
+        params = base.tyre.kwargs()
+    for k, v in params.items():
+        if isinstance(v, dict):
+            r.fail(f"tyre.params.{k}", "must be a value, not a table")
+    tyre = TyreSpec(model=model, params=tuple(sorted(params.items())), unloaded_radius_m=radius)
+
+    drive = r.table(data, "driveline", required=base is None)
+    r.check_keys(drive, "driveline.", _DRIVELINE)
+    driven = r.value(drive, "driveline.", "driven_axle", "axle",
+                     default=base.driven_axle if base else None, required=base is None)
+    brake = r.value(drive, "driveline.", "brake_front_share", "share",
+                    default=base.brake_front_share if base else None, required=base is None)
+
+    aero_tab = r.table(data, "aero", required=False)
+    r.check_keys(aero_tab, "aero.", _AERO)
+    base_aero = base.aero if base else Aero()
+    aero = Aero(
+        enabled=r.value(aero_tab, "aero.", "enabled", "bool", default=base_aero.enabled),
+        cda_m2=r.value(aero_tab, "aero.", "cda_m2", "nonneg", default=base_aero.cda_m2),
+        air_density_kgpm3=r.value(aero_tab, "aero.", "air_density_kgpm3", "pos",
+                                  default=base_aero.air_density_kgpm3),
+    )
+
+    v = Vehicle(
+        name=name, mass_kg=b["mass_kg"], ixx_kgm2=b["ixx_kgm2"], iyy_kgm2=b["iyy_kgm2"],
+        izz_kgm2=b["izz_kgm2"], cg_height_m=b["cg_height_m"], lf_m=b["cg_to_front_axle_m"],
+        lr_m=b["cg_to_rear_axle_m"], front=axles["front"], rear=axles["rear"],
+        wheel_spin_inertia_kgm2=spin, tyre=tyre, driven_axle=driven, brake_front_share=brake,
+        aero=aero, source=source,
+    )
+    if v.unsprung_mass_kg >= v.mass_kg:
+        r.fail("axle.front.unsprung_mass_kg",
+               f"the four unsprung masses ({v.unsprung_mass_kg:g} kg) must be less than "
+               f"body.mass_kg ({v.mass_kg:g} kg)")
+    return v
+
+
+def _check_tyre_model(r: _Reader, model: str) -> None:
+    try:
+        from mjroll.tyre import MODEL_NAMES
+    except ImportError:  # the tyre package is optional for reading a vehicle file
+        return
+    if model not in MODEL_NAMES:
+        r.fail("tyre.model", f"unknown tyre model {model!r} (known: {', '.join(MODEL_NAMES)})")
+
+
+_DEFAULT: Vehicle | None = None
+
+
+def default_vehicle() -> Vehicle:
+    """The paper's SUV (``mjroll/data/suv.toml``)."""
+    global _DEFAULT
+    if _DEFAULT is None:
+        with open(DEFAULT_VEHICLE_FILE, "rb") as fh:
+            data = tomllib.load(fh)
+        _DEFAULT = vehicle_from_dict(data, source="builtin")
+    return _DEFAULT
+
+
+def load_vehicle(path: str | Path | Vehicle | None = None) -> Vehicle:
+    """Read and validate a vehicle file; ``None`` gives :func:`default_vehicle`.
+
+    A :class:`Vehicle` is returned unchanged (so callers can pass either). Errors are
+    :class:`~mjroll.errors.InputError` naming the file and the key.
+    """
+    if path is None:
+        return default_vehicle()
+    if isinstance(path, Vehicle):
+        return path
+    p = Path(path)
+    src = str(p)
+    try:
+        with open(p, "rb") as fh:
+            data = tomllib.load(fh)
+    except FileNotFoundError:
+        raise InputError("no such file", source=src) from None
+    except IsADirectoryError:
+        raise InputError("is a directory, not a vehicle file", source=src) from None
+    except tomllib.TOMLDecodeError as exc:
+        raise InputError(f"not valid TOML: {exc}", source=src) from None
+    except UnicodeDecodeError:
+        raise InputError("not a text (UTF-8) file", source=src) from None
+    return vehicle_from_dict(data, source=src, base=default_vehicle())
