@@ -1,0 +1,634 @@
+"""Batch sweeps: a grid of runs (cycles x models x tyre models x toe x camber x vehicles).
+
+Each run is identified by a **run key**: the SHA-256 of the canonical JSON of everything
+that determines its result (the cycle's name and trace, the vehicle model, the tyre model,
+the alignment, the vehicle file's content, the mjroll version). Runs are executed in local
+worker processes (``concurrent.futures.ProcessPoolExecutor``, spawn context) or, when a
+scheduler address is given, on an existing Dask distributed cluster (``dask.distributed``
+is imported lazily, only then).
+
+Layout of a sweep directory::
+
+    OUT/runs/<key>/run.json          the run's record (inputs, status, summary or error);
+                                     written atomically, last, as soon as the run finishes
+    OUT/runs/<key>/loss_power.parquet  total/front/rear rolling-loss power, 1 s means
+    OUT/runs/<key>/summary.json, timeseries.parquet   (only with ``keep_timeseries``)
+    OUT/results.csv, OUT/results.parquet   one row per run of the grid
+    OUT/sweep.json                   the grid and the counts
+
+A repeated sweep skips every run whose ``run.json`` says it finished with identical inputs
+(same key); failed runs are tried again. Results are written by the process that drives the
+sweep, not by the workers, so a Dask cluster needs no shared file system.
+
+Determinism: a run's numbers depend only on its inputs (the models are deterministic and
+single-threaded), so the same key gives the same numbers on any worker; ``wall_time_s`` is
+the only summary entry that differs.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import importlib
+import itertools
+import json
+import math
+import multiprocessing
+import os
+import traceback
+import uuid
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any, Callable, Iterable, Iterator, Sequence
+
+import numpy as np
+import pandas as pd
+
+from mjroll import __version__
+from mjroll.errors import InputError, MjrollError
+from mjroll.output import write_csv, write_json, write_parquet
+
+WHEELS = ("FL", "FR", "RL", "RR")
+RECORD_NAME = "run.json"
+LOSS_SERIES_NAME = "loss_power.parquet"
+
+# Bounds of the alignment a sweep accepts, degrees: far beyond any production setting
+# (toe <= 0.5 deg, camber 1-2 deg), small enough that the small-angle tyre inputs still hold.
+TOE_LIMIT_DEG = 5.0
+DASK_CONNECT_TIMEOUT_S = 10.0
+CAMBER_LIMIT_DEG = 10.0
+
+# Summary entries that are unit suffixes: a nested summary entry such as
+# ``rolling_loss_by_wheel_J = {"FL": ...}`` becomes the column ``rolling_loss_by_wheel_FL_J``
+# so that the unit stays the last part of the name.
+_UNIT_SUFFIXES = {"J", "N", "W", "Nm", "m", "s", "deg", "rad", "mps", "kmh", "kg", "Hz", "rel"}
+
+
+# ---------------------------------------------------------------------------------------
+# Grid and run keys
+# ---------------------------------------------------------------------------------------
+
+@dataclasses.dataclass(frozen=True)
+class RunSpec:
+    """One run of a sweep: plain, picklable inputs (angles in degrees, as the user gave them).
+
+    ``cycle`` is a built-in cycle name or the absolute path of a cycle CSV; ``vehicle`` is
+    the absolute path of a vehicle TOML or None for the built-in vehicle; ``tyre_model`` None
+    means the vehicle's own tyre model. ``key`` is the run key (see :func:`run_key`).
+    """
+
+    cycle: str
+    model: str
+    tyre_model: str | None
+    toe_front_deg: float
+    toe_rear_deg: float
+    camber_front_deg: float
+    camber_rear_deg: float
+    vehicle: str | None
+    key: str
+    mjroll_version: str
+    keep_timeseries: bool = False
+
+    @property
+    def is_reference(self) -> bool:
+        """True for the alignment-free run (all toe and camber zero)."""
+        return not any(
+            (self.toe_front_deg, self.toe_rear_deg, self.camber_front_deg, self.camber_rear_deg)
+        )
+
+    def group(self) -> tuple:
+        """What a run shares with its reference run: cycle, model, tyre model, vehicle."""
+        return (self.cycle, self.model, self.tyre_model, self.vehicle)
+
+    def inputs(self) -> dict:
+        return {
+            "cycle": self.cycle,
+            "model": self.model,
+            "tyre_model": self.tyre_model,
+            "toe_front_deg": self.toe_front_deg,
+            "toe_rear_deg": self.toe_rear_deg,
+            "camber_front_deg": self.camber_front_deg,
+            "camber_rear_deg": self.camber_rear_deg,
+            "vehicle": self.vehicle,
+        }
+
+
+def canonical_json(obj: Any) -> str:
+    """The canonical JSON text of ``obj``: sorted keys, no spaces, floats by ``repr``."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def _sha256(data: bytes) -> str:
+    return hashlib.sha256(data).hexdigest()
+
+
+def cycle_fingerprint(cycle: str) -> dict:
+    """Name and content hash of a cycle (the trace itself, so an edited CSV changes the key)."""
+    from mjroll.cycles import load_cycle
+
+    cyc = load_cycle(cycle)
+    time_s = np.ascontiguousarray(cyc.time_s, dtype="<f8")
+    speed_mps = np.ascontiguousarray(cyc.speed_mps, dtype="<f8")
+    return {"name": str(cyc.name), "sha256": _sha256(time_s.tobytes() + speed_mps.tobytes())}
+
+
+def vehicle_fingerprint(vehicle: str | None) -> str:
+    """SHA-256 of the vehicle file's bytes, or of the built-in vehicle's canonical JSON."""
+    if vehicle is not None:
+        return _sha256(Path(vehicle).read_bytes())
+    from mjroll.vehicle import default_vehicle
+
+    return "builtin:" + _sha256(canonical_json(default_vehicle().to_dict()).encode())
+
+
+def run_key(inputs: dict, *, cycle_fp: dict, vehicle_fp: str, version: str = __version__) -> str:
+    """The run key: SHA-256 (hex, first 20 digits) of the canonical JSON of a run's inputs.
+
+    ``inputs`` is :meth:`RunSpec.inputs`; the cycle and the vehicle enter by content
+    (``cycle_fp``, ``vehicle_fp``), not by path, and the mjroll version is part of it, so
+    a new version recomputes everything.
+    """
+    doc = {
+        "cycle": cycle_fp,
+        "model": inputs["model"],
+        "tyre_model": inputs["tyre_model"],
+        "alignment_deg": {
+            k: _clean_float(inputs[k])
+            for k in ("toe_front_deg", "toe_rear_deg", "camber_front_deg", "camber_rear_deg")
+        },
+        "vehicle": vehicle_fp,
+        "mjroll_version": version,
+    }
+    return _sha256(canonical_json(doc).encode())[:20]
+
+
+def _clean_float(x: float) -> float:
+    x = float(x)
+    return 0.0 if x == 0.0 else x  # -0.0 and 0.0 are the same setting
+
+
+def parse_list(text: str, option: str) -> list[str]:
+    """Split a comma-separated option value; empty items are an error naming the option."""
+    items = [s.strip() for s in str(text).split(",")]
+    if not items or any(not s for s in items):
+        raise InputError(f"expected a comma-separated list, got {text!r}", source=option)
+    return list(dict.fromkeys(items))  # drop repeats, keep order
+
+
+def parse_angles(text: str, option: str, limit_deg: float) -> list[float]:
+    """Parse a comma-separated list of angles in degrees, each finite and within +-limit."""
+    values = []
+    for item in parse_list(text, option):
+        try:
+            value = float(item)
+        except ValueError:
+            raise InputError(f"{item!r} is not a number (degrees)", source=option) from None
+        if not math.isfinite(value) or abs(value) > limit_deg:
+            raise InputError(
+                f"{item} deg is outside [-{limit_deg:g}, {limit_deg:g}] deg", source=option
+            )
+        values.append(_clean_float(value))
+    return list(dict.fromkeys(values))
+
+
+def available_models() -> list[str]:
+    """The vehicle-model names ``mjroll.run`` registers."""
+    from mjroll import run
+
+    return list(run.MODELS)
+
+
+def expand_grid(
+    cycles: Sequence[str],
+    models: Sequence[str],
+    toe_deg: Sequence[float],
+    camber_deg: Sequence[float],
+    *,
+    tyre_models: Sequence[str | None] = (None,),
+    vehicles: Sequence[str | None] = (None,),
+    keep_timeseries: bool = False,
+    add_reference: bool = True,
+    known_models: Sequence[str] | None = None,
+) -> list[RunSpec]:
+    """Expand a grid into run specs, in a fixed order (cycle, model, tyre, vehicle, toe, camber).
+
+    Toe and camber apply to both axles. Every combination also gets its alignment-free
+    reference run (toe 0, camber 0) when ``add_reference`` is true and the grid lacks it,
+    because ``rel_change_vs_reference`` needs it. Unknown cycles, models (``known_models``,
+    default: those ``mjroll.run`` registers), tyre models and unreadable vehicle files raise
+    :class:`InputError` before anything runs.
+    """
+    known_models = list(known_models) if known_models is not None else available_models()
+    for model in models:
+        if model not in known_models:
+            raise InputError(
+                f"unknown model {model!r} (available: {', '.join(known_models)})",
+                source="--model",
+            )
+    if any(t is not None for t in tyre_models):
+        from mjroll.tyre import MODEL_NAMES
+
+        for tyre in tyre_models:
+            if tyre is not None and tyre not in MODEL_NAMES:
+                raise InputError(
+                    f"unknown tyre model {tyre!r} (available: {', '.join(MODEL_NAMES)})",
+                    source="--tyre-model",
+                )
+    alignments = list(itertools.product(toe_deg, camber_deg))
+    if add_reference and (0.0, 0.0) not in alignments:
+        alignments.insert(0, (0.0, 0.0))
+
+    cycle_fps = {c: cycle_fingerprint(c) for c in cycles}
+    vehicle_fps = {}
+    for vehicle in vehicles:
+        if vehicle is not None:
+            from mjroll.vehicle import load_vehicle
+
+            load_vehicle(vehicle)  # a bad file fails here, naming its key, before any run
+            vehicle = str(Path(vehicle).resolve())
+        vehicle_fps[vehicle] = vehicle_fingerprint(vehicle)
+
+    specs = []
+    for cycle, model, tyre, vehicle, (toe, camber) in itertools.product(
+        cycles, models, tyre_models, vehicle_fps, alignments
+    ):
+        inputs = {
+            "cycle": cycle, "model": model, "tyre_model": tyre,
+            "toe_front_deg": toe, "toe_rear_deg": toe,
+            "camber_front_deg": camber, "camber_rear_deg": camber,
+            "vehicle": vehicle,
+        }
+        key = run_key(inputs, cycle_fp=cycle_fps[cycle], vehicle_fp=vehicle_fps[vehicle])
+        specs.append(RunSpec(**inputs, key=key, mjroll_version=__version__,
+                             keep_timeseries=keep_timeseries))
+    return specs
+
+
+# ---------------------------------------------------------------------------------------
+# One run (executed in a worker)
+# ---------------------------------------------------------------------------------------
+
+def run_spec(spec: RunSpec):
+    """Run one spec with :func:`mjroll.run.run_cycle`; returns its ``RunResult``."""
+    from mjroll import run
+
+    alignment = run.Alignment(
+        toe_front_rad=math.radians(spec.toe_front_deg),
+        toe_rear_rad=math.radians(spec.toe_rear_deg),
+        camber_front_rad=math.radians(spec.camber_front_deg),
+        camber_rear_rad=math.radians(spec.camber_rear_deg),
+    )
+    return run.run_cycle(
+        spec.cycle,
+        model=spec.model,
+        vehicle=spec.vehicle,
+        tyre_model=spec.tyre_model,
+        alignment=alignment,
+    )
+
+
+def loss_power_series(timeseries: pd.DataFrame) -> pd.DataFrame:
+    """Rolling-loss power (total, front axle, rear axle) as 1 s means, W.
+
+    The mean over each second is the difference of the cumulative loss energy (trapezoidal
+    integral of the sampled power) at whole seconds, so the series integrates to the same
+    energy as the time series whatever its sample rate.
+    """
+    t = timeseries["time_s"].to_numpy(dtype=float)
+    out = {}
+    edges = np.arange(math.ceil(t[0]), math.floor(t[-1]) + 1, dtype=float)
+    for name, wheels in (("loss_power_W", WHEELS), ("loss_power_front_W", WHEELS[:2]),
+                         ("loss_power_rear_W", WHEELS[2:])):
+        p = sum(timeseries[f"loss_power_{w}_W"].to_numpy(dtype=float) for w in wheels)
+        energy = np.concatenate(([0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))))
+        out[name] = np.diff(np.interp(edges, t, energy)) / np.diff(edges)
+    return pd.DataFrame({"time_s": edges[:-1], **out})
+
+
+def execute(spec: RunSpec, runner: str | Callable = "mjroll.sweep:run_spec") -> dict:
+    """Execute one run and return its outcome as plain data; never raises for a failed run.
+
+    ``runner`` (a top-level function, or its name as "module:function") maps a
+    :class:`RunSpec` to a ``RunResult``. The outcome is ``{"key", "status": "ok",
+    "summary", "loss_power", "timeseries"?}`` or ``{"key", "status": "failed", "error",
+    "error_type", "traceback_tail"}``.
+    """
+    try:
+        if spec.mjroll_version != __version__:
+            raise RuntimeError(
+                f"worker runs mjroll {__version__}, the sweep was planned with "
+                f"{spec.mjroll_version}: results would not be comparable"
+            )
+        result = _resolve(runner)(spec)
+        summary = _jsonable(result.summary)
+        outcome = {
+            "key": spec.key, "status": "ok", "summary": summary,
+            "loss_power": loss_power_series(result.timeseries),
+        }
+        if spec.keep_timeseries:
+            outcome["timeseries"] = result.timeseries
+        return outcome
+    except Exception as exc:  # noqa: BLE001 - a failed run is recorded, not raised
+        return _failure(spec, exc)
+
+
+def _resolve(runner: str | Callable) -> Callable:
+    if callable(runner):
+        return runner
+    module, _, func = runner.partition(":")
+    return getattr(importlib.import_module(module), func)
+
+
+def _failure(spec: RunSpec, exc: BaseException) -> dict:
+    if isinstance(exc, MjrollError):
+        detail = None  # its message says it all
+    else:
+        detail = "".join(traceback.format_exception(exc)).strip().splitlines()[-6:]
+    return {
+        "key": spec.key, "status": "failed", "error": str(exc) or type(exc).__name__,
+        "error_type": type(exc).__name__, "traceback_tail": detail,
+    }
+
+
+def _jsonable(obj: Any) -> Any:
+    """Plain JSON types (numpy scalars to floats/ints), so records are portable."""
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    return obj
+
+
+# ---------------------------------------------------------------------------------------
+# Executors: each yields (spec, outcome) as runs finish
+# ---------------------------------------------------------------------------------------
+
+def _run_inline(specs: Sequence[RunSpec], runner) -> Iterator[tuple[RunSpec, dict]]:
+    for spec in specs:
+        yield spec, execute(spec, runner)
+
+
+def _worker_init() -> None:
+    # One BLAS thread per worker: the workers already fill the cores, and numbers must not
+    # depend on how a library splits a reduction over threads.
+    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ[var] = "1"
+
+
+def _run_processes(
+    specs: Sequence[RunSpec], runner, workers: int
+) -> Iterator[tuple[RunSpec, dict]]:
+    ctx = multiprocessing.get_context("spawn")
+    pool = ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+    try:
+        futures = {pool.submit(execute, spec, runner): spec for spec in specs}
+        for fut in as_completed(futures):
+            spec = futures[fut]
+            try:
+                outcome = fut.result()
+            except Exception as exc:  # noqa: BLE001 - the worker process itself died
+                outcome = _failure(spec, RuntimeError(f"worker process failed: {exc!r}"))
+            yield spec, outcome
+    finally:
+        pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _run_dask(
+    specs: Sequence[RunSpec], runner, address: str
+) -> Iterator[tuple[RunSpec, dict]]:
+    try:
+        from distributed import Client
+        from distributed import as_completed as dask_as_completed
+    except ImportError:
+        raise InputError(
+            "needs dask.distributed, which is not installed (pip install 'mjroll[cluster]')",
+            source="--scheduler",
+        ) from None
+    try:
+        client = Client(address, timeout=DASK_CONNECT_TIMEOUT_S, set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as exc:
+        raise InputError(f"cannot connect to the Dask scheduler: {exc}",
+                         source="--scheduler") from None
+    futures: dict = {}
+    try:
+        # Unique task keys: a scheduler shared with earlier sweeps must not hand back an
+        # old (possibly failed) task's result.
+        tag = uuid.uuid4().hex[:8]
+        futures = {
+            client.submit(execute, spec, runner, key=f"mjroll-run-{spec.key}-{tag}",
+                          pure=False, retries=0): spec
+            for spec in specs
+        }
+        for fut in dask_as_completed(list(futures), loop=client.loop):
+            spec = futures[fut]
+            try:
+                outcome = fut.result()
+            except Exception as exc:  # noqa: BLE001 - KilledWorker, lost connection, ...
+                outcome = _failure(spec, RuntimeError(f"Dask task failed: {exc!r}"))
+            yield spec, outcome
+    finally:
+        if futures:
+            client.cancel(list(futures))
+        client.close()
+
+
+# ---------------------------------------------------------------------------------------
+# The sweep
+# ---------------------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class SweepResult:
+    """What a sweep did: the results table and how many runs ran, were skipped, failed."""
+
+    results: pd.DataFrame
+    out_dir: Path
+    n_runs: int
+    n_skipped: int
+    n_ran: int
+    n_failed: int
+    failed: list[dict]
+
+    def to_dict(self) -> dict:
+        return {
+            "out_dir": str(self.out_dir), "runs": self.n_runs, "skipped": self.n_skipped,
+            "ran": self.n_ran, "failed": self.n_failed,
+            "failures": [{"key": f["key"], "error": f["error"]} for f in self.failed],
+        }
+
+
+def run_dir(out_dir: Path, spec: RunSpec) -> Path:
+    return Path(out_dir) / "runs" / spec.key
+
+
+def read_record(out_dir: Path, spec: RunSpec) -> dict | None:
+    """The stored record of a run, or None if there is none (or it is unreadable)."""
+    path = run_dir(out_dir, spec) / RECORD_NAME
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    return record if record.get("key") == spec.key else None
+
+
+def _is_done(record: dict | None) -> bool:
+    return record is not None and record.get("status") == "ok"
+
+
+def write_record(out_dir: Path, spec: RunSpec, outcome: dict) -> dict:
+    """Write a finished run's files; ``run.json`` last, so its presence means complete."""
+    rdir = run_dir(out_dir, spec)
+    record = {
+        "key": spec.key, "status": outcome["status"], "inputs": spec.inputs(),
+        "mjroll_version": spec.mjroll_version,
+    }
+    if outcome["status"] == "ok":
+        write_parquet(rdir / LOSS_SERIES_NAME, outcome["loss_power"])
+        if "timeseries" in outcome:
+            from mjroll import run
+
+            run.write_outputs(run.RunResult(outcome["summary"], outcome["timeseries"]), rdir)
+        record["summary"] = outcome["summary"]
+    else:
+        record.update({k: outcome[k] for k in ("error", "error_type", "traceback_tail")})
+    write_json(rdir / RECORD_NAME, record)
+    return record
+
+
+def run_sweep(
+    specs: Sequence[RunSpec],
+    out_dir: str | os.PathLike,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    runner: str | Callable = "mjroll.sweep:run_spec",
+    progress: Callable[[int, int, int], None] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> SweepResult:
+    """Run every spec not already finished in ``out_dir``; write records and results tables.
+
+    ``workers``: local worker processes (default: the number of CPUs, at most the number of
+    runs to do); 1 runs in this process. ``scheduler``: address of a Dask distributed
+    scheduler (``tcp://host:port``); the runs go there instead. ``progress(done, total,
+    failed)`` is called after each run; ``log(message)`` for what the sweep decides (skips).
+    Returns a :class:`SweepResult`; a failed run is recorded with its error and does not
+    stop the others.
+    """
+    out_dir = Path(out_dir)
+    log = log or (lambda message: None)
+    records: dict[str, dict] = {}
+    todo: list[RunSpec] = []
+    n_retry = 0
+    for spec in specs:
+        record = read_record(out_dir, spec)
+        if _is_done(record):
+            records[spec.key] = record
+        else:
+            n_retry += record is not None
+            todo.append(spec)
+    n_skipped = len(specs) - len(todo)
+    if n_skipped:
+        log(f"skipping {n_skipped} of {len(specs)} runs already finished with identical "
+            f"inputs in {out_dir}")
+    if n_retry:
+        log(f"retrying {n_retry} runs that failed before")
+
+    if not todo:
+        outcomes: Iterable = ()
+    elif scheduler:
+        outcomes = _run_dask(todo, runner, scheduler)
+    else:
+        n = workers if workers is not None else (os.cpu_count() or 1)
+        if n < 1:
+            raise InputError(f"must be at least 1, got {n}", source="--workers")
+        n = min(n, len(todo))
+        outcomes = _run_inline(todo, runner) if n == 1 else _run_processes(todo, runner, n)
+
+    failed = []
+    done = 0
+    if progress:
+        progress(0, len(todo), 0)
+    try:
+        for spec, outcome in outcomes:
+            records[spec.key] = write_record(out_dir, spec, outcome)
+            if outcome["status"] != "ok":
+                failed.append(outcome)
+            done += 1
+            if progress:
+                progress(done, len(todo), len(failed))
+    finally:
+        # On Ctrl-C: stop the workers now; every finished run is already on disk.
+        if hasattr(outcomes, "close"):
+            outcomes.close()
+
+    results = results_table(specs, records)
+    write_csv(out_dir / "results.csv", results)
+    write_parquet(out_dir / "results.parquet", results)
+    result = SweepResult(results, out_dir, len(specs), n_skipped, len(todo), len(failed), failed)
+    write_json(out_dir / "sweep.json", {
+        **result.to_dict(), "mjroll_version": __version__,
+        "grid": [dict(spec.inputs(), key=spec.key) for spec in specs],
+    })
+    return result
+
+
+# ---------------------------------------------------------------------------------------
+# Results table
+# ---------------------------------------------------------------------------------------
+
+def flatten_summary(summary: dict) -> dict:
+    """One level of nesting flattened, the unit kept last: ``x_by_wheel_J.FL`` -> ``x_by_wheel_FL_J``."""
+    flat = {}
+    for key, value in summary.items():
+        if isinstance(value, dict):
+            base, _, unit = key.rpartition("_")
+            for sub, v in value.items():
+                name = f"{base}_{sub}_{unit}" if base and unit in _UNIT_SUFFIXES else f"{key}_{sub}"
+                flat[name] = v
+        elif isinstance(value, (list, tuple)):
+            flat[key] = json.dumps(value)
+        else:
+            flat[key] = value
+    return flat
+
+
+def results_table(specs: Sequence[RunSpec], records: dict[str, dict]) -> pd.DataFrame:
+    """One row per spec: inputs, status, error, the summary's keys, rel_change_vs_reference.
+
+    ``rel_change_vs_reference`` = (loss - loss_ref) / loss_ref with loss_ref the
+    ``rolling_loss_J`` of the alignment-free run of the same cycle, model, tyre model and
+    vehicle (NaN when that run is missing or failed).
+    """
+    rows = []
+    for spec in specs:
+        record = records.get(spec.key) or {"status": "not run"}
+        row = {"run_key": spec.key, "status": record["status"], "error": record.get("error")}
+        row.update(spec.inputs())
+        row["vehicle"] = spec.vehicle or "builtin"
+        for k, v in flatten_summary(record.get("summary") or {}).items():
+            if k in ("vehicle",):
+                continue  # the input column says which file; the summary may say a name
+            row[k] = v
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    if "rolling_loss_J" not in table:
+        table["rolling_loss_J"] = np.nan
+    ref_loss = {
+        spec.group(): float(table.loc[i, "rolling_loss_J"])
+        for i, spec in enumerate(specs)
+        if spec.is_reference and table.loc[i, "status"] == "ok"
+    }
+    loss = pd.to_numeric(table["rolling_loss_J"], errors="coerce").to_numpy(dtype=float)
+    ref = np.array([ref_loss.get(spec.group(), np.nan) for spec in specs], dtype=float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        table["rel_change_vs_reference"] = (loss - ref) / ref
+    return table
+
+
+def load_loss_series(out_dir: str | os.PathLike, key: str) -> pd.DataFrame | None:
+    """The 1 s loss-power series a sweep stored for run ``key`` (None if absent)."""
+    path = Path(out_dir) / "runs" / key / LOSS_SERIES_NAME
+    return pd.read_parquet(path) if path.is_file() else None
