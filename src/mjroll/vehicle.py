@@ -419,3 +419,82 @@ def load_vehicle(path: str | Path | Vehicle | None = None) -> Vehicle:
     except UnicodeDecodeError:
         raise InputError("not a text (UTF-8) file", source=src) from None
     return vehicle_from_dict(data, source=src, base=default_vehicle())
+
+
+# --- static wheel alignment ----------------------------------------------------------------
+LEFT_CORNERS = ("FL", "RL")
+
+
+@dataclass(frozen=True)
+class Alignment:
+    """Static toe and camber per axle [rad], vehicle convention (ISO 8855).
+
+    Toe-in is positive (the wheel's front points towards the vehicle's centre line); camber
+    is negative when the wheel's top leans inboard. The CLI converts from degrees.
+    """
+
+    toe_front_rad: float = 0.0
+    toe_rear_rad: float = 0.0
+    camber_front_rad: float = 0.0
+    camber_rear_rad: float = 0.0
+
+    def __post_init__(self):
+        for name in ("toe_front_rad", "toe_rear_rad", "camber_front_rad", "camber_rear_rad"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+                raise InputError(f"must be a finite number, got {v!r}", source="alignment",
+                                 where=f"key {name}")
+            object.__setattr__(self, name, float(v))
+
+    @classmethod
+    def from_deg(cls, toe_front_deg=0.0, toe_rear_deg=0.0, camber_front_deg=0.0,
+                 camber_rear_deg=0.0) -> "Alignment":
+        return cls(math.radians(toe_front_deg), math.radians(toe_rear_deg),
+                   math.radians(camber_front_deg), math.radians(camber_rear_deg))
+
+    @classmethod
+    def coerce(cls, value) -> "Alignment":
+        """An Alignment from None (zero), an Alignment, or a dict of its fields."""
+        if value is None:
+            return cls()
+        if isinstance(value, cls):
+            return value
+        if isinstance(value, dict):
+            unknown = set(value) - set(cls.__dataclass_fields__)
+            if unknown:
+                raise InputError(f"unknown key(s) {', '.join(sorted(unknown))}",
+                                 source="alignment")
+            return cls(**value)
+        raise InputError(f"expected an Alignment or a dict, got {type(value).__name__}",
+                         source="alignment")
+
+    @property
+    def is_zero(self) -> bool:
+        return not (self.toe_front_rad or self.toe_rear_rad or self.camber_front_rad
+                    or self.camber_rear_rad)
+
+    def toe_rad(self, corner: str) -> float:
+        return self.toe_front_rad if corner[0] == "F" else self.toe_rear_rad
+
+    def camber_rad(self, corner: str) -> float:
+        return self.camber_front_rad if corner[0] == "F" else self.camber_rear_rad
+
+    def tyre_angles_rad(self, corner: str) -> tuple[float, float]:
+        """(slip angle, inclination) in the tyre's own frame for a corner (PREAMBLE mapping).
+
+        Left wheels: alpha = -toe, gamma = +camber; right wheels: alpha = +toe,
+        gamma = -camber. Toe-in on the left wheel points it to the right of its travel,
+        i.e. a negative slip angle; negative camber tilts the left wheel's top to the right.
+        """
+        toe, camber = self.toe_rad(corner), self.camber_rad(corner)
+        if corner in LEFT_CORNERS:
+            return -toe, camber
+        return toe, -camber
+
+    def to_deg_dict(self) -> dict[str, float]:
+        return {
+            "toe_front_deg": math.degrees(self.toe_front_rad),
+            "toe_rear_deg": math.degrees(self.toe_rear_rad),
+            "camber_front_deg": math.degrees(self.camber_front_rad),
+            "camber_rear_deg": math.degrees(self.camber_rear_rad),
+        }

@@ -1,0 +1,299 @@
+"""The paper's 2-DOF half-car (heave and pitch, Davari et al. 2017, Eqs. 1-5, Table 3).
+
+States ``x = [z, theta, dz/dt, dtheta/dt]``: heave ``z`` [m] of the CG, positive up, and pitch
+``theta`` [rad], positive nose-down (ISO 8855: a positive rotation about the y axis, which
+points left). Both are measured from the static equilibrium at rest. The body carries the
+whole vehicle mass ``m`` (no unsprung masses, no tyre compliance), so the suspension forces
+are the axle loads:
+
+    F_f = F_f0 - 2 k_f (z - l_f theta) - 2 c_f (dz/dt - l_f dtheta/dt)          (Eq. 3)
+    F_r = F_r0 - 2 k_r (z + l_r theta) - 2 c_r (dz/dt + l_r dtheta/dt)          (Eq. 4)
+    m d2z/dt2          = F_f + F_r - m g                                          (Eq. 1)
+    I_yy d2theta/dt2   = -F_f l_f + F_r l_r - M_P,   M_P = m a_x h                (Eqs. 2, 5)
+
+with the static loads ``F_f0 = m g l_r / L``, ``F_r0 = m g l_f / L``. The longitudinal
+tyre forces act at the ground, ``h`` below the CG, so an acceleration ``a_x > 0`` pitches
+the nose up (negative ``theta``) and moves load to the rear axle. docs/halfcar.md maps
+these to the paper's printed signs.
+
+The cycle's speed trace is piecewise linear, so ``a_x`` is piecewise constant between the
+trace's samples and a zero-order hold is the *exact* discretisation: the states on the
+output grid are exact up to rounding (matrix exponential by scaling and squaring). The only
+approximation is the trapezoidal quadrature of the tyre loss power on that grid; its error
+is measured in docs/halfcar.md (below 1e-5 relative at the default 10 Hz).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+import numpy as np
+
+from mjroll.vehicle import CORNERS, GRAVITY_MPS2, Alignment, Vehicle
+
+DEFAULT_RATE_HZ = 10.0
+
+
+# --- linear algebra ------------------------------------------------------------------------
+def expm(matrix: np.ndarray) -> np.ndarray:
+    """Matrix exponential by scaling and squaring with a truncated Taylor series.
+
+    The matrix is scaled by ``2**-s`` so that its 1-norm is at most 0.5, where 20 Taylor
+    terms leave a truncation error below ``0.5**21 / 21! ~ 1e-26`` (relative), then squared
+    ``s`` times. Accurate to rounding for the small, well-conditioned matrices used here
+    (Moler and Van Loan 1978/2003, "Nineteen dubious ways", method 3).
+    """
+    m = np.asarray(matrix, dtype=float)
+    norm = np.abs(m).sum(axis=0).max() if m.size else 0.0
+    s = max(0, int(math.ceil(math.log2(norm / 0.5)))) if norm > 0.5 else 0
+    a = m / (2.0 ** s)
+    eye = np.eye(m.shape[0])
+    term = eye.copy()
+    out = eye.copy()
+    for k in range(1, 21):
+        term = term @ a / k
+        out = out + term
+    for _ in range(s):
+        out = out @ out
+    return out
+
+
+def state_space(vehicle: Vehicle) -> tuple[np.ndarray, np.ndarray]:
+    """``dx/dt = A x + b a_x`` about the static equilibrium (x = [z, theta, dz, dtheta]).
+
+    Parameters: ``vehicle`` -- mass_kg, iyy_kgm2, lf_m, lr_m, cg_height_m and per-wheel
+    stiffness_N_per_m / damping_Ns_per_m (axle values are twice these).
+    Returns ``A`` (4x4, SI) and ``b`` (4,) [per m/s^2].
+    """
+    m, iyy = vehicle.mass_kg, vehicle.iyy_kgm2
+    lf, lr, h = vehicle.lf_m, vehicle.lr_m, vehicle.cg_height_m
+    kf, kr = 2.0 * vehicle.front.stiffness_N_per_m, 2.0 * vehicle.rear.stiffness_N_per_m
+    cf, cr = 2.0 * vehicle.front.damping_Ns_per_m, 2.0 * vehicle.rear.damping_Ns_per_m
+    # generalised stiffness and damping of the (z, theta) system
+    K = np.array([[kf + kr, -kf * lf + kr * lr], [-kf * lf + kr * lr, kf * lf**2 + kr * lr**2]])
+    C = np.array([[cf + cr, -cf * lf + cr * lr], [-cf * lf + cr * lr, cf * lf**2 + cr * lr**2]])
+    minv = np.diag([1.0 / m, 1.0 / iyy])
+    A = np.zeros((4, 4))
+    A[0:2, 2:4] = np.eye(2)
+    A[2:4, 0:2] = -minv @ K
+    A[2:4, 2:4] = -minv @ C
+    b = np.array([0.0, 0.0, 0.0, -m * h / iyy])
+    return A, b
+
+
+def natural_frequencies_hz(vehicle: Vehicle, damped: bool = False) -> tuple[float, float]:
+    """The two body natural frequencies [Hz], ascending, from the eigenvalues of ``A``.
+
+    ``damped=False`` uses the undamped system (``c = 0``): the roots of
+    ``det(K - w^2 M) = 0``; ``damped=True`` the imaginary parts of the damped eigenvalues
+    (0 for an overdamped mode).
+    """
+    if not damped:
+        from dataclasses import replace
+        vehicle = replace(vehicle, front=replace(vehicle.front, damping_Ns_per_m=0.0),
+                          rear=replace(vehicle.rear, damping_Ns_per_m=0.0))
+    A, _ = state_space(vehicle)
+    w = np.linalg.eigvals(A)
+    im = np.sort(np.abs(w.imag))
+    # eigenvalues come in conjugate pairs: take one of each pair
+    return float(im[1] / (2 * math.pi)), float(im[3] / (2 * math.pi))
+
+
+def discretise(A: np.ndarray, b: np.ndarray, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+    """Exact zero-order-hold discretisation: ``x[k+1] = Phi x[k] + gamma a[k]``.
+
+    ``Phi = exp(A dt)``, ``gamma = integral_0^dt exp(A s) ds b``, both from one exponential
+    of the augmented matrix ``[[A, b], [0, 0]] dt`` (Van Loan 1978).
+    """
+    n = A.shape[0]
+    aug = np.zeros((n + 1, n + 1))
+    aug[:n, :n] = A
+    aug[:n, n] = b
+    e = expm(aug * dt_s)
+    return e[:n, :n], e[:n, n]
+
+
+def simulate_states(time_s: np.ndarray, speed_mps: np.ndarray, vehicle: Vehicle,
+                    rate_hz: float = DEFAULT_RATE_HZ):
+    """States of the half-car driven by a piecewise-linear speed trace, on a refined grid.
+
+    Parameters
+    ----------
+    time_s, speed_mps : the trace's samples [s], [m/s] (strictly increasing time).
+    vehicle : the vehicle (see :func:`state_space`).
+    rate_hz : output rate [Hz]; each trace interval is cut into ``ceil(T rate)`` equal steps,
+        so the trace's samples are on the grid.
+
+    Returns ``(t_s, x, accel_mps2)``: grid times (N,), states (N, 4) relative to the static
+    equilibrium, and the acceleration in effect from each grid time on (right-continuous;
+    0 at the last point, after the trace ends). Starts at rest in static equilibrium.
+    """
+    t_k = np.asarray(time_s, dtype=float)
+    v_k = np.asarray(speed_mps, dtype=float)
+    if not rate_hz > 0 or not math.isfinite(rate_hz):
+        raise ValueError(f"rate_hz must be > 0, got {rate_hz}")
+    T = np.diff(t_k)
+    a_k = np.diff(v_k) / T
+    n_k = np.maximum(1, np.ceil(T * rate_hz - 1e-9)).astype(int)
+    A, b = state_space(vehicle)
+
+    # One table of Phi(j h), gamma(j h), j = 0..n, per distinct (n, T); built-in cycles have one.
+    keys = np.round(T, 9)
+    tables: dict[tuple[int, float], tuple[np.ndarray, np.ndarray]] = {}
+    for n, key in set(zip(n_k.tolist(), keys.tolist())):
+        h = key / n
+        phi1, g1 = discretise(A, b, h)
+        phis = np.empty((n + 1, 4, 4))
+        gams = np.empty((n + 1, 4))
+        phis[0], gams[0] = np.eye(4), 0.0
+        for j in range(1, n + 1):  # exp(A j h) = exp(A h)^j; gamma accumulates the same way
+            phis[j] = phi1 @ phis[j - 1]
+            gams[j] = phi1 @ gams[j - 1] + g1
+        tables[(n, key)] = (phis, gams)
+
+    # States at the trace's samples: the exact recursion, in plain floats (4x4 is tiny).
+    K = T.size
+    x_knots = np.zeros((K + 1, 4))
+    if len(tables) == 1:
+        phis, gams = next(iter(tables.values()))
+        P = phis[-1].tolist()
+        G = gams[-1].tolist()
+        x0 = x1 = x2 = x3 = 0.0
+        out = x_knots
+        for k, a in enumerate(a_k.tolist()):
+            r0, r1, r2, r3 = P
+            y0 = r0[0] * x0 + r0[1] * x1 + r0[2] * x2 + r0[3] * x3 + G[0] * a
+            y1 = r1[0] * x0 + r1[1] * x1 + r1[2] * x2 + r1[3] * x3 + G[1] * a
+            y2 = r2[0] * x0 + r2[1] * x1 + r2[2] * x2 + r2[3] * x3 + G[2] * a
+            y3 = r3[0] * x0 + r3[1] * x1 + r3[2] * x2 + r3[3] * x3 + G[3] * a
+            x0, x1, x2, x3 = y0, y1, y2, y3
+            out[k + 1, 0], out[k + 1, 1], out[k + 1, 2], out[k + 1, 3] = y0, y1, y2, y3
+    else:
+        x = np.zeros(4)
+        for k in range(K):
+            phis, gams = tables[(int(n_k[k]), float(keys[k]))]
+            x = phis[-1] @ x + gams[-1] * a_k[k]
+            x_knots[k + 1] = x
+
+    # Refined grid: within interval k, x(t_k + j h) = Phi(j h) x_k + gamma(j h) a_k.
+    starts = np.concatenate(([0], np.cumsum(n_k)))
+    n_pts = int(starts[-1]) + 1
+    seg = np.repeat(np.arange(K), n_k)
+    j = np.arange(n_pts - 1) - starts[seg]
+    t = np.empty(n_pts)
+    t[:-1] = t_k[seg] + j * (T[seg] / n_k[seg])
+    t[-1] = t_k[-1]
+    x = np.empty((n_pts, 4))
+    x[-1] = x_knots[-1]
+    for (n, key), (phis, gams) in tables.items():
+        sel = (n_k[seg] == n) & (keys[seg] == key) if len(tables) > 1 else slice(None)
+        jj = j[sel]
+        ks = seg[sel]
+        x[:-1][sel] = (np.einsum("pab,pb->pa", phis[jj], x_knots[ks])
+                       + gams[jj] * a_k[ks][:, None])
+    accel = np.zeros(n_pts)
+    accel[:-1] = a_k[seg]
+    return t, x, accel
+
+
+def axle_loads_N(x: np.ndarray, vehicle: Vehicle,
+                 g_mps2: float = GRAVITY_MPS2) -> tuple[np.ndarray, np.ndarray]:
+    """Front and rear axle loads [N] (Eqs. 3-4) from states ``x`` (N, 4) about equilibrium."""
+    f0, r0 = vehicle.static_axle_loads_N(g_mps2)
+    lf, lr = vehicle.lf_m, vehicle.lr_m
+    kf, kr = 2.0 * vehicle.front.stiffness_N_per_m, 2.0 * vehicle.rear.stiffness_N_per_m
+    cf, cr = 2.0 * vehicle.front.damping_Ns_per_m, 2.0 * vehicle.rear.damping_Ns_per_m
+    z, th, dz, dth = x[:, 0], x[:, 1], x[:, 2], x[:, 3]
+    ff = f0 - kf * (z - lf * th) - cf * (dz - lf * dth)
+    fr = r0 - kr * (z + lr * th) - cr * (dz + lr * dth)
+    return ff, fr
+
+
+def static_deflection(vehicle: Vehicle, g_mps2: float = GRAVITY_MPS2) -> tuple[float, float]:
+    """Static heave [m] and pitch [rad] of the equilibrium relative to the unloaded position."""
+    f0, r0 = vehicle.static_axle_loads_N(g_mps2)
+    # springs carry the static loads: 2 k_f (l_f theta - z) = F_f0, -2 k_r (z + l_r theta) = F_r0
+    kf, kr = 2.0 * vehicle.front.stiffness_N_per_m, 2.0 * vehicle.rear.stiffness_N_per_m
+    lf, lr = vehicle.lf_m, vehicle.lr_m
+    # front deflection d_f = z - l_f theta = -F_f0/kf, rear d_r = z + l_r theta = -F_r0/kr
+    d_f, d_r = -f0 / kf, -r0 / kr
+    theta = (d_r - d_f) / (lf + lr)
+    z = d_f + lf * theta
+    return z, theta
+
+
+def trapezoid(y: np.ndarray, t: np.ndarray):
+    """Trapezoidal integral of ``y`` over ``t`` along the last axis (float for 1-D ``y``)."""
+    y = np.asarray(y, dtype=float)
+    out = np.sum(0.5 * (y[..., 1:] + y[..., :-1]) * np.diff(t), axis=-1)
+    return float(out) if out.ndim == 0 else out
+
+
+# --- the vehicle model of mjroll.run --------------------------------------------------------
+def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
+             options: Mapping[str, Any] | None = None):
+    """Half-car run of ``cycle`` (the model function registered as ``"halfcar"``).
+
+    The car follows the trace exactly (speed = target); each axle load is split equally
+    between its wheels, which run at the static toe and camber of ``alignment``. Options:
+    ``rate_hz`` (output grid, default 10 Hz). Returns a :class:`mjroll.run.ModelResult`.
+    """
+    import pandas as pd
+
+    from mjroll.run import ModelResult, wheel_columns
+
+    options = dict(options or {})
+    rate = float(options.get("rate_hz") or DEFAULT_RATE_HZ)
+    t, x, accel = simulate_states(cycle.time_s, cycle.speed_mps, vehicle, rate)
+    v = np.interp(t, cycle.time_s, cycle.speed_mps)
+    ff, fr = axle_loads_N(x, vehicle)
+    n = t.size
+
+    fz = np.empty((4, n))
+    alpha = np.empty((4, 1))
+    gamma = np.empty((4, 1))
+    for i, c in enumerate(CORNERS):
+        fz[i] = 0.5 * (ff if c[0] == "F" else fr)
+        alpha[i, 0], gamma[i, 0] = alignment.tyre_angles_rad(c)
+    res = tyre.evaluate(fz, v[None, :], alpha, gamma)
+    frr = np.broadcast_to(res.rolling_resistance_N, (4, n))
+    fy = np.broadcast_to(res.lateral_force_N, (4, n))
+    loss = np.broadcast_to(res.loss_power_W, (4, n))
+    if not (np.all(np.isfinite(frr)) and np.all(np.isfinite(loss))):
+        bad = int(np.argmax(~(np.isfinite(frr) & np.isfinite(loss)).all(axis=0)))
+        from mjroll.errors import SimulationError
+        raise SimulationError("the tyre model returned a non-finite value", time_s=float(t[bad]))
+
+    cols: dict[str, np.ndarray] = {
+        "time_s": t, "speed_target_mps": v, "speed_mps": v, "accel_mps2": accel,
+        "pitch_rad": x[:, 1], "heave_m": x[:, 0],
+        "pitch_rate_radps": x[:, 3], "heave_rate_mps": x[:, 2],
+        "fz_front_N": ff, "fz_rear_N": fr,
+    }
+    for i, c in enumerate(CORNERS):
+        toe_deg = math.degrees(alignment.toe_rad(c))
+        camber_deg = math.degrees(alignment.camber_rad(c))
+        cols.update(wheel_columns(
+            c, fz_N=fz[i], rolling_resistance_N=frr[i], loss_power_W=loss[i],
+            toe_deg=np.full(n, toe_deg), camber_deg=np.full(n, camber_deg),
+            slip_angle_deg=np.full(n, math.degrees(alpha[i, 0]))))
+        cols[f"lateral_force_{c}_N"] = np.ascontiguousarray(fy[i])
+    frame = pd.DataFrame(cols)
+    by_wheel = {c: float(trapezoid(loss[i], t)) for i, c in enumerate(CORNERS)}
+    f_hz = natural_frequencies_hz(vehicle)
+    extra = {
+        "sample_rate_hz": rate,
+        "integration": "exact zero-order hold of the piecewise-constant cycle acceleration; "
+                       "trapezoidal loss quadrature on the output grid",
+        "natural_frequencies_undamped_hz": list(f_hz),
+        "pitch_max_deg": math.degrees(float(x[:, 1].max())),
+        "pitch_min_deg": math.degrees(float(x[:, 1].min())),
+        "heave_max_m": float(x[:, 0].max()),
+        "heave_min_m": float(x[:, 0].min()),
+        "fz_front_max_N": float(ff.max()), "fz_front_min_N": float(ff.min()),
+        "fz_rear_max_N": float(fr.max()), "fz_rear_min_N": float(fr.min()),
+    }
+    if options.get("progress"):
+        options["progress"](1.0)
+    return ModelResult(timeseries=frame, rolling_loss_by_wheel_J=by_wheel, summary=extra)

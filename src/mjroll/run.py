@@ -1,0 +1,292 @@
+"""One run: a vehicle model driven through a cycle, its rolling loss against the conventional one.
+
+Vehicle models are registered by name in :data:`MODELS` as ``"module:function"`` strings,
+imported only when used. Every model function has the same signature::
+
+    simulate(cycle: Cycle, vehicle: Vehicle, tyre, alignment: Alignment,
+             options: dict) -> ModelResult
+
+``tyre`` is a model of :mod:`mjroll.tyre` (``get_model``); ``options`` holds model options
+(``rate_hz`` output rate, ``progress`` callback taking a fraction 0..1, and whatever a
+model adds; unknown options are ignored). :func:`run_cycle` adds what every model shares:
+the conventional reference (speed-only rolling resistance at static loads and zero
+alignment, along the cycle's target speed), the common summary keys and the conventional
+columns of the time series. :func:`write_outputs` writes ``timeseries.parquet`` and
+``summary.json`` atomically (the summary last, so its presence marks a finished run).
+
+Everything :func:`run_cycle` takes is plain data (names, paths, floats, dicts), so it can
+be called in worker processes.
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Mapping
+
+import numpy as np
+
+from mjroll.errors import InputError
+from mjroll.vehicle import CORNERS, GRAVITY_MPS2, Alignment, Vehicle, load_vehicle
+
+# name -> "module:function"; a new model is a one-line addition.
+MODELS: dict[str, str] = {
+    "conventional": "mjroll.run:simulate_conventional",
+    "halfcar": "mjroll.halfcar:simulate",
+}
+DEFAULT_MODEL = "halfcar"
+
+# The conventional reference is integrated on its own fixed grid, so that it is the same
+# number whatever vehicle model (and output rate) a run uses.
+CONVENTIONAL_RATE_HZ = 10.0
+
+KMH_PER_MPS = 3.6
+
+# Columns every model's time series has (W in FL, FR, RL, RR).
+BASE_COLUMNS = ("time_s", "speed_target_mps", "speed_mps", "accel_mps2", "pitch_rad", "heave_m")
+WHEEL_COLUMNS = ("fz_{w}_N", "rolling_resistance_{w}_N", "loss_power_{w}_W", "toe_{w}_deg",
+                 "camber_{w}_deg", "slip_angle_{w}_deg")
+
+
+def required_columns() -> list[str]:
+    return list(BASE_COLUMNS) + [c.format(w=w) for w in CORNERS for c in WHEEL_COLUMNS]
+
+
+def wheel_columns(corner: str, *, fz_N, rolling_resistance_N, loss_power_W, toe_deg,
+                  camber_deg, slip_angle_deg) -> dict[str, np.ndarray]:
+    """The six per-wheel columns of one corner, correctly named (for model functions)."""
+    vals = (fz_N, rolling_resistance_N, loss_power_W, toe_deg, camber_deg, slip_angle_deg)
+    return {c.format(w=corner): np.ascontiguousarray(v, dtype=float)
+            for c, v in zip(WHEEL_COLUMNS, vals)}
+
+
+@dataclass
+class ModelResult:
+    """What a model function returns.
+
+    ``timeseries``: DataFrame with :func:`required_columns` (plus any extra);
+    ``rolling_loss_by_wheel_J``: the model's own integral of each wheel's loss power (a
+    multibody model integrates at its time step, finer than the stored series); None lets
+    :func:`run_cycle` integrate ``loss_power_W_W`` of the series (trapezoid);
+    ``summary``: extra, model-specific summary entries (JSON-serialisable).
+    """
+
+    timeseries: Any
+    rolling_loss_by_wheel_J: dict[str, float] | None = None
+    summary: dict = field(default_factory=dict)
+
+
+@dataclass
+class RunResult:
+    """``summary`` (JSON-ready dict with the issue's keys) and ``timeseries`` (DataFrame)."""
+
+    summary: dict
+    timeseries: Any
+    vehicle: Vehicle | None = None
+
+
+# --- helpers -------------------------------------------------------------------------------
+def resolve_model(name: str) -> Callable:
+    """The model function registered as ``name`` (imported on first use)."""
+    key = str(name).lower()
+    if key not in MODELS:
+        raise InputError(f"unknown vehicle model {name!r} (known: {', '.join(MODELS)})",
+                         source="model")
+    module, _, func = MODELS[key].partition(":")
+    return getattr(importlib.import_module(module), func)
+
+
+def resolve_cycle(cycle):
+    from mjroll.cycles import Cycle, load_cycle
+    return cycle if isinstance(cycle, Cycle) else load_cycle(cycle)
+
+
+def make_tyre(vehicle: Vehicle, tyre_model: str | None = None,
+              tyre_params: Mapping[str, Any] | None = None):
+    """The tyre model of a run: ``tyre_model`` (default the vehicle's) with its parameters.
+
+    The vehicle file's ``[tyre.params]`` apply only to the vehicle's own tyre model;
+    ``tyre_params`` (if given) replace them.
+    """
+    from mjroll.tyre import MODEL_NAMES, get_model
+    name = (tyre_model or vehicle.tyre.model).lower()
+    if name not in MODEL_NAMES:
+        raise InputError(f"unknown tyre model {tyre_model!r} (known: {', '.join(MODEL_NAMES)})",
+                         source="tyre model")
+    if tyre_params is not None:
+        params = dict(tyre_params)
+    else:
+        params = vehicle.tyre.kwargs() if name == vehicle.tyre.model else {}
+    return name, get_model(name, **params)
+
+
+def _trapz(y, t) -> float:
+    y = np.asarray(y, dtype=float)
+    return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+
+
+def fine_grid(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
+    """The trace's samples with each interval cut into ``ceil(T rate)`` equal steps."""
+    t_k = np.asarray(time_s, dtype=float)
+    T = np.diff(t_k)
+    n = np.maximum(1, np.ceil(T * rate_hz - 1e-9)).astype(int)
+    starts = np.concatenate(([0], np.cumsum(n)))
+    seg = np.repeat(np.arange(T.size), n)
+    j = np.arange(starts[-1]) - starts[seg]
+    return np.concatenate((t_k[seg] + j * (T[seg] / n[seg]), t_k[-1:]))
+
+
+# --- the conventional approach -------------------------------------------------------------
+def conventional_reference(cycle, vehicle: Vehicle, tyre, rate_hz: float = CONVENTIONAL_RATE_HZ):
+    """The conventional rolling loss: static wheel loads, zero toe and camber, target speed.
+
+    This is the paper's "conventional approach": a rolling resistance that depends on the
+    speed only (the tyre model evaluated at the static wheel load ``m g l_r / 2L`` front,
+    ``m g l_f / 2L`` rear, alpha = gamma = 0). Returns ``(t_s, per-corner dict of
+    (rolling_resistance_N, loss_power_W) arrays, per-corner energy_J dict)``.
+    """
+    t = fine_grid(cycle.time_s, rate_hz)
+    v = np.interp(t, cycle.time_s, cycle.speed_mps)
+    loads = vehicle.static_wheel_loads_N()
+    fz = np.array([[loads[c]] for c in CORNERS])
+    res = tyre.evaluate(fz, v[None, :], 0.0, 0.0)
+    frr = np.broadcast_to(res.rolling_resistance_N, (4, t.size))
+    loss = np.broadcast_to(res.loss_power_W, (4, t.size))
+    series = {c: (frr[i], loss[i]) for i, c in enumerate(CORNERS)}
+    energy = {c: _trapz(loss[i], t) for i, c in enumerate(CORNERS)}
+    return t, series, energy
+
+
+def simulate_conventional(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
+                          options: Mapping[str, Any] | None = None) -> ModelResult:
+    """The conventional approach as a vehicle model (registered as ``"conventional"``).
+
+    No body motion: static loads, target speed. It is defined at zero alignment, so a
+    non-zero toe or camber is an input error rather than silently ignored.
+    """
+    import pandas as pd
+
+    if not alignment.is_zero:
+        raise InputError("the conventional model is defined at zero toe and camber; "
+                         "use --model halfcar for alignment studies", source="--model")
+    rate = float((options or {}).get("rate_hz") or CONVENTIONAL_RATE_HZ)
+    t, series, energy = conventional_reference(cycle, vehicle, tyre, rate)
+    v = np.interp(t, cycle.time_s, cycle.speed_mps)
+    a = np.asarray(cycle.accel_at(t), dtype=float)
+    n = t.size
+    cols = {"time_s": t, "speed_target_mps": v, "speed_mps": v, "accel_mps2": a,
+            "pitch_rad": np.zeros(n), "heave_m": np.zeros(n)}
+    loads = vehicle.static_wheel_loads_N()
+    for c in CORNERS:
+        frr, loss = series[c]
+        cols.update(wheel_columns(c, fz_N=np.full(n, loads[c]), rolling_resistance_N=frr,
+                                  loss_power_W=loss, toe_deg=np.zeros(n), camber_deg=np.zeros(n),
+                                  slip_angle_deg=np.zeros(n)))
+    return ModelResult(pd.DataFrame(cols), energy, {"sample_rate_hz": rate})
+
+
+# --- a run ---------------------------------------------------------------------------------
+def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: str | None = None,
+              tyre_params: Mapping[str, Any] | None = None, alignment=None,
+              options: Mapping[str, Any] | None = None) -> RunResult:
+    """Run ``model`` over ``cycle`` and compare with the conventional approach.
+
+    Parameters
+    ----------
+    cycle : built-in name, CSV path or :class:`mjroll.cycles.Cycle`.
+    model : a key of :data:`MODELS` (``"halfcar"``, ``"conventional"``, ...).
+    vehicle : TOML path, :class:`~mjroll.vehicle.Vehicle` or None (the paper's SUV).
+    tyre_model, tyre_params : tyre model name (default: the vehicle's) and its parameters.
+    alignment : :class:`~mjroll.vehicle.Alignment` [rad], a dict of its fields, or None.
+    options : model options (``rate_hz``, ``progress``, ...).
+    """
+    from mjroll import __version__
+
+    t0 = time.perf_counter()
+    func = resolve_model(model)
+    cyc = resolve_cycle(cycle)
+    veh = load_vehicle(vehicle)
+    align = Alignment.coerce(alignment)
+    tyre_name, tyre = make_tyre(veh, tyre_model, tyre_params)
+    opts = dict(options or {})
+
+    res = func(cyc, veh, tyre, align, opts)
+    ts = res.timeseries
+    missing = [c for c in required_columns() if c not in ts.columns]
+    if missing:
+        raise RuntimeError(f"model {model!r} left out time-series columns: {', '.join(missing)}")
+    t = ts["time_s"].to_numpy()
+
+    t_ref, series, conv_by_wheel = conventional_reference(cyc, veh, tyre)
+    for c in CORNERS:
+        frr, loss = series[c]
+        ts[f"rolling_resistance_conv_{c}_N"] = np.interp(t, t_ref, frr)
+        ts[f"loss_power_conv_{c}_W"] = np.interp(t, t_ref, loss)
+
+    by_wheel = res.rolling_loss_by_wheel_J
+    if by_wheel is None:
+        by_wheel = {c: _trapz(ts[f"loss_power_{c}_W"].to_numpy(), t) for c in CORNERS}
+    by_wheel = {c: float(by_wheel[c]) for c in CORNERS}
+    loss_J = sum(by_wheel.values())
+    conv_J = sum(conv_by_wheel.values())
+    distance = cyc.distance_m
+    mg = veh.mass_kg * GRAVITY_MPS2
+    err = (ts["speed_mps"].to_numpy() - ts["speed_target_mps"].to_numpy()) * KMH_PER_MPS
+    work = sum(_trapz(ts[f"rolling_resistance_{c}_N"].to_numpy() * ts["speed_mps"].to_numpy(), t)
+               for c in CORNERS)
+
+    summary = {
+        "cycle": cyc.name,
+        "model": str(model).lower(),
+        "tyre_model": tyre_name,
+        "vehicle": veh.name,
+        "vehicle_source": veh.source,
+        **align.to_deg_dict(),
+        "duration_s": cyc.duration_s,
+        "distance_m": distance,
+        "distance_driven_m": _trapz(ts["speed_mps"].to_numpy(), t),
+        "rolling_loss_J": loss_J,
+        "rolling_loss_by_wheel_J": by_wheel,
+        "rolling_loss_front_share": (by_wheel["FL"] + by_wheel["FR"]) / loss_J if loss_J else 0.0,
+        "rolling_resistance_work_J": work,
+        "rolling_loss_conventional_J": conv_J,
+        "rolling_loss_conventional_by_wheel_J": conv_by_wheel,
+        "rolling_loss_rel_diff": (loss_J - conv_J) / conv_J if conv_J else 0.0,
+        "mean_rrc": loss_J / (mg * distance) if distance > 0 else 0.0,
+        "mean_rrc_conventional": conv_J / (mg * distance) if distance > 0 else 0.0,
+        "speed_error_max_kmh": float(np.max(np.abs(err))) if err.size else 0.0,
+        "speed_error_rms_kmh": float(np.sqrt(np.mean(err**2))) if err.size else 0.0,
+    }
+    for k, v in res.summary.items():
+        summary.setdefault(k, v)
+    summary["wall_time_s"] = time.perf_counter() - t0
+    summary["mjroll_version"] = __version__
+    _check_finite(summary)
+    return RunResult(summary=summary, timeseries=ts, vehicle=veh)
+
+
+def _check_finite(obj, path="summary"):
+    from mjroll.errors import SimulationError
+    if isinstance(obj, dict):
+        for k, v in obj.items():
+            _check_finite(v, f"{path}.{k}")
+    elif isinstance(obj, (list, tuple)):
+        for i, v in enumerate(obj):
+            _check_finite(v, f"{path}[{i}]")
+    elif isinstance(obj, float) and not math.isfinite(obj):
+        raise SimulationError(f"{path} is not finite ({obj})")
+
+
+def write_outputs(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
+    """Write ``timeseries.parquet`` then ``summary.json`` into ``out_dir`` (atomically)."""
+    from mjroll.output import write_json, write_parquet
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a directory", source=str(out))
+    paths = {"timeseries": out / "timeseries.parquet", "summary": out / "summary.json"}
+    write_parquet(paths["timeseries"], result.timeseries)
+    write_json(paths["summary"], result.summary)
+    return paths
