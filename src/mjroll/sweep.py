@@ -219,6 +219,8 @@ def expand_grid(
     :class:`InputError` before anything runs.
     """
     known_models = list(known_models) if known_models is not None else available_models()
+    models = [str(m).lower() for m in models]
+    tyre_models = [None if t is None else str(t).lower() for t in tyre_models]
     for model in models:
         if model not in known_models:
             raise InputError(
@@ -270,21 +272,13 @@ def expand_grid(
 
 def run_spec(spec: RunSpec):
     """Run one spec with :func:`mjroll.run.run_cycle`; returns its ``RunResult``."""
-    from mjroll import run
+    from mjroll.run import run_cycle
+    from mjroll.vehicle import Alignment
 
-    alignment = run.Alignment(
-        toe_front_rad=math.radians(spec.toe_front_deg),
-        toe_rear_rad=math.radians(spec.toe_rear_deg),
-        camber_front_rad=math.radians(spec.camber_front_deg),
-        camber_rear_rad=math.radians(spec.camber_rear_deg),
-    )
-    return run.run_cycle(
-        spec.cycle,
-        model=spec.model,
-        vehicle=spec.vehicle,
-        tyre_model=spec.tyre_model,
-        alignment=alignment,
-    )
+    alignment = Alignment.from_deg(spec.toe_front_deg, spec.toe_rear_deg,
+                                   spec.camber_front_deg, spec.camber_rear_deg)
+    return run_cycle(spec.cycle, spec.model, vehicle=spec.vehicle,
+                     tyre_model=spec.tyre_model, alignment=alignment)
 
 
 def loss_power_series(timeseries: pd.DataFrame) -> pd.DataFrame:
