@@ -21,6 +21,7 @@ from mjroll.errors import MjrollError
 COMMANDS = [
     "mjroll.cli.cycles_cmd",
     "mjroll.cli.vehicle_cmd",
+    "mjroll.cli.run_cmd",
     "mjroll.cli.sweep_cmd",
 ]
 
