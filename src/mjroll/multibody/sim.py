@@ -1,0 +1,430 @@
+"""The multibody cycle simulation: MuJoCo steps with the tyre forces and the driver in the loop.
+
+Loop (per time step ``dt``)::
+
+    mj_step1                      positions, velocities, constraints (efc), passive forces
+    tyres.apply(dt)               contact geometry, tyre forces -> xfrc_applied of the wheels
+    driver (every k steps)        drive torque -> qfrc_applied at the driven spin hinges,
+                                  brake torque -> dof_frictionloss of every spin hinge
+    energy accumulators           powers of every force element (plain floats)
+    mj_step2                      accelerations, constraint solve, integration
+
+``mj_step1``/``mj_step2`` rather than ``mjcb_passive``: the tyre element needs the wheel
+velocities, which MuJoCo has computed by the end of ``mj_step1``, and writing
+``xfrc_applied`` between the halves needs no callback into Python from C (measured in
+``benchmarks/bench_multibody.py``). The brakes are MuJoCo's dry joint friction
+(``dof_frictionloss``, solved as a constraint): a braked wheel sticks at standstill with no
+chatter and no creep, which an explicit Coulomb torque cannot do at this time step.
+
+Health checks (at the output rate): NaN or infinite state, MuJoCo's own instability
+warning, an exploding state (chassis speed off the trace by more than
+``max_speed_error_mps``, a joint speed beyond ``max_joint_speed``), and a loop-closure gap
+beyond ``loop_closure_bound_m`` stop the run with :class:`mjroll.errors.SimulationError`
+naming the simulated time and the cause.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from mjroll.driver import Driver, DriverParams, Trace, tracking_stats
+from mjroll.energy import EnergyAudit
+from mjroll.errors import InputError, SimulationError
+from mjroll.multibody.tyre_element import CORNERS, TyreElementParams, TyreSet
+
+
+@dataclass(frozen=True)
+class SimOptions:
+    """Loop settings (SI).
+
+    timestep_s : None keeps the model's ``opt.timestep``.
+    output_rate_hz : rate of the recorded time series.
+    control_rate_hz : rate at which the driver updates its torques.
+    settle_s : time the car stands braked before the cycle starts (static equilibrium).
+    loop_closure_bound_m : largest allowed loop-closure gap.
+    max_speed_error_mps : a larger tracking error is an exploding state.
+    max_joint_speed : largest allowed |qvel| (rad/s or m/s).
+    t_start_s, t_end_s : the part of the trace to drive (None: all of it).
+    road_z_m : height of the flat road (None: the model's plane geom, else 0).
+    drag_coeff_Ns2pm2 : rho cd A / 2 of the aerodynamic drag (0 = off), N s^2/m^2.
+    """
+
+    timestep_s: float | None = None
+    output_rate_hz: float = 10.0
+    control_rate_hz: float = 100.0
+    settle_s: float = 1.5
+    loop_closure_bound_m: float = 1e-3
+    max_speed_error_mps: float = 3.0
+    max_joint_speed: float = 500.0
+    t_start_s: float | None = None
+    t_end_s: float | None = None
+    road_z_m: float | None = None
+    drag_coeff_Ns2pm2: float = 0.0
+
+    def __post_init__(self):
+        for name in ("output_rate_hz", "control_rate_hz", "loop_closure_bound_m",
+                     "max_speed_error_mps", "max_joint_speed"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
+                raise InputError(f"must be a positive number, got {v!r}", source=name)
+        if self.timestep_s is not None and not (0 < self.timestep_s <= 0.02):
+            raise InputError(f"must be in (0, 0.02] s, got {self.timestep_s!r}",
+                             source="timestep_s")
+        if not (self.settle_s >= 0):
+            raise InputError(f"must be >= 0, got {self.settle_s!r}", source="settle_s")
+
+
+@dataclass
+class MultibodyRun:
+    """Result of :func:`simulate_cycle`: the decimated time series and the summary."""
+
+    series: dict            # column name -> numpy array (SI)
+    summary: dict           # scalar figures (SI), see docs/multibody_sim.md
+    energy: dict            # energy audit terms, J (see mjroll.energy)
+    corners: list = field(default_factory=list)
+
+
+# --------------------------------------------------------------------------------------------
+def find_vehicle_parts(model):
+    """Find the chassis and the wheels of a vehicle model by name.
+
+    Chassis: the body named ``chassis`` (else the body of the first free joint). Wheels: for
+    each corner ``FL, FR, RL, RR`` the body whose name contains ``wheel`` and ends with the
+    corner (``wheel_FL``, ``FL_wheel``...); its spin joint is its hinge joint.
+    Returns ``(chassis_body_id, [(corner, wheel_body_id, spin_joint_id), ...])``.
+    """
+    names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_BODY, b) or ""
+             for b in range(model.nbody)]
+    chassis = names.index("chassis") if "chassis" in names else -1
+    if chassis < 0:
+        for j in range(model.njnt):
+            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+                chassis = int(model.jnt_bodyid[j])
+                break
+    if chassis < 0:
+        raise InputError("no body named 'chassis' and no free joint", source="MJCF")
+    wheels = []
+    for corner in CORNERS:
+        cands = [b for b, n in enumerate(names)
+                 if "wheel" in n.lower() and (n.endswith(corner) or n.startswith(corner))]
+        if len(cands) != 1:
+            raise InputError(f"expected one wheel body for corner {corner} "
+                             f"(name containing 'wheel' and '{corner}'), found {len(cands)}",
+                             source="MJCF")
+        b = cands[0]
+        hinges = [j for j in range(model.njnt) if model.jnt_bodyid[j] == b
+                  and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE]
+        if len(hinges) != 1:
+            raise InputError(f"wheel body {names[b]!r} needs exactly one hinge (spin) joint",
+                             source="MJCF")
+        wheels.append((corner, b, hinges[0]))
+    return chassis, wheels
+
+
+def _road_height(model) -> float:
+    for g in range(model.ngeom):
+        if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_PLANE and model.geom_bodyid[g] == 0:
+            return float(model.geom_pos[g][2])
+    return 0.0
+
+
+def _eq_rows(model, data):
+    """Groups of constraint rows of the position-type equality constraints (loop closures)."""
+    groups = {}
+    ne = int(data.ne)
+    for r in range(ne):
+        eq = int(data.efc_id[r])
+        typ = int(model.eq_type[eq])
+        groups.setdefault((eq, typ), []).append(r)
+    out = []
+    for (eq, typ), rows in groups.items():
+        if typ == mujoco.mjtEq.mjEQ_CONNECT:
+            out.append(rows)
+        elif typ == mujoco.mjtEq.mjEQ_WELD:
+            out.append(rows[:3])
+    return out
+
+
+def loop_closure_gap_m(model, data) -> float:
+    """Largest loop-closure gap (distance between the two anchors of a connect or weld
+    constraint) in the current state, m; 0 for a tree without loops."""
+    worst = 0.0
+    pos = data.efc_pos
+    for rows in _eq_rows(model, data):
+        g = math.sqrt(sum(float(pos[r]) ** 2 for r in rows))
+        if g > worst:
+            worst = g
+    return worst
+
+
+# --------------------------------------------------------------------------------------------
+def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams,
+                   tyre_params: TyreElementParams | None = None,
+                   options: SimOptions | None = None, progress=None) -> MultibodyRun:
+    """Drive ``model`` through ``cycle`` (anything with ``time_s``/``speed_mps``, or a
+    :class:`mjroll.driver.Trace`) with the tyre fast path ``tyre_fast`` at every wheel.
+
+    ``data`` must hold the initial (design) state; ``mj_forward`` is called here. The car
+    first stands braked for ``settle_s`` (it sinks onto its tyres and springs), then the
+    energy audit starts and the trace is driven. ``progress(fraction)`` is called about
+    every 1 % of the run. Returns a :class:`MultibodyRun`.
+    """
+    opt = options or SimOptions()
+    if opt.timestep_s is not None:
+        model.opt.timestep = opt.timestep_s
+    dt = float(model.opt.timestep)
+    trace = cycle if isinstance(cycle, Trace) else Trace(cycle.time_s, cycle.speed_mps)
+    t0 = trace.t_start_s if opt.t_start_s is None else float(opt.t_start_s)
+    t1 = trace.t_end_s if opt.t_end_s is None else float(opt.t_end_s)
+    if not t1 > t0:
+        raise InputError(f"empty time window {t0}..{t1} s", source="t_end_s")
+    if trace.speed(t0) > 0.01:
+        raise InputError("the run must start where the trace stands still "
+                         f"(speed at {t0} s is {trace.speed(t0):.2f} m/s)", source="t_start_s")
+
+    chassis, wheels = find_vehicle_parts(model)
+    mujoco.mj_forward(model, data)
+    road = _road_height(model) if opt.road_z_m is None else float(opt.road_z_m)
+    tyres = TyreSet(model, data, wheels, chassis, tyre_fast, tyre_params, road_z_m=road)
+    driver = Driver(trace, driver_params)
+    drive_share = driver_params.drive_shares()
+    brake_share = driver_params.brake_shares()
+
+    spin_dof = tyres.spin_dof
+    n_w = len(spin_dof)
+    qfrc_applied = data.qfrc_applied
+    frictionloss = model.dof_frictionloss
+    qvel = data.qvel
+    chassis_qadr = None
+    for j in range(model.njnt):
+        if model.jnt_bodyid[j] == chassis and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+            chassis_qadr = (int(model.jnt_qposadr[j]), int(model.jnt_dofadr[j]))
+    if chassis_qadr is None:
+        raise InputError("the chassis needs a free joint", source="MJCF")
+    qv_lin = qvel[chassis_qadr[1]:chassis_qadr[1] + 3]
+    chassis_xmat = data.xmat[chassis]
+    chassis_xpos = data.xpos[chassis]
+    chassis_xfrc = data.xfrc_applied[chassis]
+    spin_qvel = [qvel[k:k + 1] for k in spin_dof]
+    cd = float(opt.drag_coeff_Ns2pm2)
+
+    def set_brakes(total_Nm):
+        for i in range(n_w):
+            frictionloss[spin_dof[i]] = total_Nm * brake_share[i]
+
+    def set_drive(total_Nm):
+        for i in range(n_w):
+            qfrc_applied[spin_dof[i]] = total_Nm * drive_share[i]
+
+    # ---- settle: braked, standing --------------------------------------------------------
+    saved_frictionloss = model.dof_frictionloss.copy()
+    saved_solimp = model.dof_solimp.copy()
+    saved_solref = model.dof_solref.copy()
+    saved_applied = data.qfrc_applied.copy()
+    # The brake is MuJoCo's dry friction at the spin hinge. Its soft-constraint default
+    # (solimp 0.9, solref 0.02 s) lets a braked wheel creep under load (14 mm/s on a 3 %
+    # grade, measured); a near-hard impedance and a short time constant (>= 2 dt, as the
+    # MuJoCo guide asks) bring it to 3 um/s.
+    for k in spin_dof:
+        model.dof_solimp[k][0] = model.dof_solimp[k][1] = 0.9999
+        model.dof_solref[k][0] = max(0.004, 2.0 * dt)
+        model.dof_solref[k][1] = 1.0
+    try:
+        set_drive(0.0)
+        set_brakes(driver_params.hold_brake_Nm)
+        n_settle = int(round(opt.settle_s / dt))
+        for _ in range(n_settle):
+            mujoco.mj_step1(model, data)
+            tyres.apply(dt)
+            mujoco.mj_step2(model, data)
+        _check_finite(data, t0)
+        mujoco.mj_step1(model, data)  # state consistent for the audit start
+        tyres.apply(0.0)              # deflections of this state (dt = 0: states unchanged)
+
+        # ---- the run ----------------------------------------------------------------------
+        audit = EnergyAudit(model, data, tyres, spin_dof)
+        n_steps = int(round((t1 - t0) / dt))
+        out_every = max(1, int(round(1.0 / (opt.output_rate_hz * dt))))
+        ctl_every = max(1, int(round(1.0 / (opt.control_rate_hz * dt))))
+        prog_every = max(1, n_steps // 100)
+        n_out = n_steps // out_every + 1
+        rec = _Recorder(n_out, tyres.corners)
+        chassis_z0 = float(data.xipos[chassis][2])
+
+        w_drive = w_brake = w_rr = w_sx = w_sy = w_v = w_vd = w_drag = 0.0
+        w_damp = w_cons = 0.0
+        closure_max = loop_closure_gap_m(model, data)
+        drive_cmd = 0.0
+        brake_cmd = driver_params.hold_brake_Nm
+        drive_tq = [0.0] * n_w
+        qfrc_damper = data.qfrc_damper
+        qfrc_constraint = data.qfrc_constraint
+        rr_loss_J = 0.0
+        speeds = []
+        targets = []
+        wall0 = _time.perf_counter()
+        t = t0
+        for step in range(n_steps + 1):
+            # mj_step1 has run for this state (at the loop start, or at the end of the last step)
+            tyres.apply(dt)
+            R = chassis_xmat.tolist()
+            hx, hy = R[0], R[3]
+            lin = qv_lin.tolist()
+            v = lin[0] * hx + lin[1] * hy
+            if step % ctl_every == 0:
+                drive_cmd, brake_cmd = driver.command(t, v, dt * ctl_every)
+                for i in range(n_w):
+                    tq = drive_cmd * drive_share[i]
+                    drive_tq[i] = tq
+                    qfrc_applied[spin_dof[i]] = tq
+                    frictionloss[spin_dof[i]] = brake_cmd * brake_share[i]
+            if cd > 0.0:
+                fd = -cd * v * abs(v)
+                chassis_xfrc[0] = fd * hx
+                chassis_xfrc[1] = fd * hy
+                w_drag -= fd * v * dt
+            # powers of the elements over this step (velocities at the step start)
+            p_drive = 0.0
+            p_brake = 0.0
+            for i in range(n_w):
+                om = spin_qvel[i][0]
+                p_drive += drive_tq[i] * om
+                p_brake += qfrc_constraint[spin_dof[i]] * om
+            p_cons = float(np.dot(qfrc_constraint, qvel)) - p_brake
+            w_drive += p_drive * dt
+            w_brake -= p_brake * dt
+            w_cons -= p_cons * dt
+            w_damp -= float(np.dot(qfrc_damper, qvel)) * dt
+            w_rr -= tyres.p_rr_W * dt
+            w_sx -= tyres.p_slip_x_W * dt
+            w_sy -= tyres.p_slip_y_W * dt
+            w_v -= tyres.p_vert_W * dt
+            w_vd -= tyres.p_vdamp_W * dt
+            ls = tyres.loss_W
+            rr_loss_J += (ls[0] + ls[1] + ls[2] + ls[3]) * dt if n_w == 4 else sum(ls) * dt
+            if step % out_every == 0:
+                gap = loop_closure_gap_m(model, data)
+                if gap > closure_max:
+                    closure_max = gap
+                _health(data, t, v, driver.last_target_mps, gap, opt, n_w, spin_qvel)
+                rec.record(t, v, driver.last_target_mps, float(chassis_xpos[0]), R,
+                           float(data.xipos[chassis][2])
+                           - chassis_z0, tyres, drive_cmd, brake_cmd)
+                speeds.append(v)
+                targets.append(driver.last_target_mps)
+            if step == n_steps:
+                break
+            mujoco.mj_step2(model, data)
+            t += dt
+            mujoco.mj_step1(model, data)
+            if progress is not None and step % prog_every == 0:
+                progress(step / n_steps)
+        wall = _time.perf_counter() - wall0
+        if progress is not None:
+            progress(1.0)
+        works = {
+            "drive_work_J": w_drive, "brake_work_J": w_brake,
+            "rolling_resistance_work_J": w_rr, "long_slip_work_J": w_sx,
+            "lat_slip_work_J": w_sy, "tyre_vertical_work_J": w_v,
+            "tyre_vertical_damping_J": w_vd, "suspension_damping_J": w_damp,
+            "constraint_work_J": w_cons, "drag_work_J": w_drag,
+        }
+        energy = audit.finish(works)
+    finally:
+        model.dof_frictionloss[:] = saved_frictionloss
+        model.dof_solimp[:] = saved_solimp
+        model.dof_solref[:] = saved_solref
+        data.qfrc_applied[:] = saved_applied
+        tyres.clear()
+
+    series = rec.arrays()
+    track = tracking_stats(series["time_s"], series["speed_mps"], series["target_speed_mps"])
+    sim_s = t1 - t0
+    distance = float(np.trapezoid(series["speed_mps"], series["time_s"])) if len(speeds) > 1 else 0.0
+    summary = {
+        "model": "multibody",
+        "timestep_s": dt,
+        "integrator": mujoco.mjtIntegrator(model.opt.integrator).name,
+        "solver": mujoco.mjtSolver(model.opt.solver).name,
+        "output_rate_hz": opt.output_rate_hz,
+        "duration_s": sim_s,
+        "distance_m": distance,
+        "rolling_loss_J": rr_loss_J,
+        "loop_closure_max_m": closure_max,
+        "energy_balance_residual_rel": energy["residual_rel"],
+        "wall_time_s": wall,
+        "real_time_factor": sim_s / wall if wall > 0 else float("inf"),
+        **track,
+    }
+    return MultibodyRun(series=series, summary=summary, energy=energy, corners=list(tyres.corners))
+
+
+def _check_finite(data, t):
+    if not (np.isfinite(data.qpos).all() and np.isfinite(data.qvel).all()):
+        raise SimulationError("NaN or infinite state", time_s=t)
+
+
+def _health(data, t, v, v_ref, gap, opt, n_w, spin_qvel):
+    if not (np.isfinite(data.qvel).all() and np.isfinite(data.qpos).all()
+            and np.isfinite(data.qacc).all()):
+        raise SimulationError("NaN or infinite state", time_s=t)
+    if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
+        raise SimulationError("MuJoCo reports an unstable (bad) acceleration", time_s=t)
+    if abs(v - v_ref) > opt.max_speed_error_mps:
+        raise SimulationError(f"the car left the speed trace (v = {v:.2f} m/s, target "
+                              f"{v_ref:.2f} m/s): exploding or stuck state", time_s=t)
+    qmax = float(np.abs(data.qvel).max())
+    if qmax > opt.max_joint_speed:
+        raise SimulationError(f"exploding state: a joint moves at {qmax:.3g} (rad|m)/s",
+                              time_s=t)
+    if gap > opt.loop_closure_bound_m:
+        raise SimulationError(f"loop-closure gap {gap * 1000:.3f} mm exceeds the bound "
+                              f"{opt.loop_closure_bound_m * 1000:.3f} mm", time_s=t)
+
+
+class _Recorder:
+    """Decimated time series in preallocated numpy arrays."""
+
+    def __init__(self, n, corners):
+        self.n = 0
+        self.corners = list(corners)
+        names = ["time_s", "speed_mps", "target_speed_mps", "x_m", "pitch_rad", "heave_m",
+                 "drive_torque_Nm", "brake_torque_Nm"]
+        for c in corners:
+            names += [f"fz_{c}_N", f"fx_{c}_N", f"fy_{c}_N", f"toe_{c}_rad", f"camber_{c}_rad",
+                      f"slip_angle_{c}_rad", f"frr_{c}_N", f"loss_{c}_W"]
+        self.cols = {k: np.zeros(n) for k in names}
+        self.cap = n
+
+    def record(self, t, v, v_ref, x, R, heave, tyres, drive, brake):
+        i = self.n
+        if i >= self.cap:
+            return
+        c = self.cols
+        c["time_s"][i] = t
+        c["speed_mps"][i] = v
+        c["target_speed_mps"][i] = v_ref
+        c["x_m"][i] = x
+        # pitch positive nose-down (ISO 8855): the chassis x axis' z component is negative
+        c["pitch_rad"][i] = math.asin(max(-1.0, min(1.0, -R[6])))
+        c["heave_m"][i] = heave
+        c["drive_torque_Nm"][i] = drive
+        c["brake_torque_Nm"][i] = brake
+        for k, corner in enumerate(self.corners):
+            c[f"fz_{corner}_N"][i] = tyres.fz_N[k]
+            c[f"fx_{corner}_N"][i] = tyres.fx_N[k]
+            c[f"fy_{corner}_N"][i] = tyres.fy_N[k]
+            c[f"toe_{corner}_rad"][i] = tyres.toe_rad(k)
+            c[f"camber_{corner}_rad"][i] = tyres.camber_rad(k)
+            c[f"slip_angle_{corner}_rad"][i] = tyres.alpha_rad[k]
+            c[f"frr_{corner}_N"][i] = tyres.frr_N[k]
+            c[f"loss_{corner}_W"][i] = tyres.loss_W[k]
+        self.n = i + 1
+
+    def arrays(self):
+        return {k: v[:self.n].copy() for k, v in self.cols.items()}

@@ -1,0 +1,356 @@
+"""Tyre force element: one per wheel, acting at the contact point on the flat road.
+
+Geometry (flat road ``z = road_z``, road normal ``n = +z``), from the wheel centre ``C`` and
+the spin axis ``s`` (the wheel's hinge axis, world frame, turned to point to the vehicle's
+left)::
+
+    x_t = s x n / |s x n|        tyre heading in the road plane
+    y_t = n x x_t                tyre lateral axis (left)
+    d   = s x x_t                unit vector in the wheel plane pointing down to the road
+    h   = (C_z - road_z) / (-d_z)      distance centre -> road along d (loaded radius)
+    P   = C + h d                      contact point, on the road
+    delta = R0 - h                     radial tyre deflection
+
+Forces on the wheel at ``P`` (tyre frame; SI):
+
+* vertical: ``F_z = max(0, k_r delta + c_r delta_dot)`` (radial stiffness and damping,
+  ``delta_dot = -v_C.n / (-d_z)``); zero when the wheel is off the ground.
+* longitudinal: a first-order slip model with relaxation length ``sigma_x`` (Pacejka,
+  *Tyre and Vehicle Dynamics*, 3rd ed., sec. 7.2): deflection state ``u_x`` with
+  ``du_x/dt + |V_x|/sigma_x u_x = -v_sx`` (``v_sx`` the contact point's longitudinal slip
+  velocity), ``F_x = C_kappa(F_z) u_x / sigma_x + c_low(V) (-v_sx)``,
+  ``|F_x| <= mu F_z`` (the state is clipped: sliding). In steady rolling
+  ``F_x = C_kappa kappa`` with ``kappa = -v_sx/|V_x|``; at standstill the element is a
+  spring of rate ``C_kappa/sigma_x`` with the low-speed damper ``c_low`` (fading out above
+  ``v_low``), so it neither divides by zero nor chatters, and a braked wheel holds the car.
+  The state is advanced with the implicit update ``u <- (u - v_sx dt) / (1 + |V_x| dt /
+  sigma_x)`` which is stable for any speed.
+* lateral: the same relaxation for the lateral deflection ``u_y`` driven by the lateral
+  slip velocity ``V_y``; the transient slip angle ``alpha' = atan(u_y / sigma_y)`` (tyre
+  convention: positive when the heading points left of the travel) and the camber
+  ``gamma = asin(-d.y_t)`` (positive when the top leans left) go to the tyre model's fast
+  path, which returns ``F_y``, ``M_z``, the rolling resistance ``F_rr`` and the rolling
+  loss power. A low-speed damper acts laterally as longitudinally.
+* rolling resistance: a moment ``-F_rr h sign(Omega)`` about the spin axis (ramped to
+  zero over ``|V_x| < v_rr_ramp`` so the sign never chatters), so that a free-rolling
+  wheel needs a slip force ``F_x = -F_rr`` to keep turning: the resistance reaches the
+  car through the tyre, as on the road.
+
+Energy: the element reports the power it delivers to the multibody system, split into
+rolling resistance, longitudinal slip, lateral slip (with the aligning moment) and vertical
+terms; ``mjroll.energy`` closes the balance with them.
+
+Default values (documented choices; the paper gives brush-model parameters, not
+whole-tyre ones, see ``docs/multibody_sim.md``): radial stiffness 250 kN/m and damping
+300 N s/m (as ``mjroll.multibody.hardpoints``), longitudinal slip stiffness 17 F_z per
+unit slip, relaxation lengths 0.15 m (longitudinal) and 0.40 m (lateral, about the
+cornering stiffness over the lateral carcass stiffness), mu = 1.0.
+
+The hot path (:meth:`TyreSet.apply`) uses plain floats and array views obtained once.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from mjroll.errors import InputError
+
+CORNERS = ("FL", "FR", "RL", "RR")
+
+
+@dataclass(frozen=True)
+class TyreElementParams:
+    """Parameters of the tyre force element (SI).
+
+    unloaded_radius_m : R0, m.
+    radial_stiffness_Npm : k_r, N/m.
+    radial_damping_Nspm : c_r, N s/m.
+    slip_stiffness_per_N : C_kappa / F_z, longitudinal slip stiffness per unit load, 1/-.
+    relaxation_long_m : sigma_x, m.
+    relaxation_lat_m : sigma_y, m.
+    friction_coefficient : mu, -.
+    low_speed_damping_long_Nspm : c_low in x at standstill, N s/m.
+    low_speed_damping_lat_Nspm : c_low in y at standstill, N s/m.
+    low_speed_mps : v_low, speed above which the low-speed dampers are off, m/s.
+    rr_ramp_mps : speed over which the rolling resistance moment ramps in, m/s.
+    cornering_stiffness_per_N : C_alpha / F_z, used only when the tyre model gives no
+        lateral force (the ``constant`` and ``j2452`` loss models), 1/rad.
+    """
+
+    unloaded_radius_m: float = 0.367
+    radial_stiffness_Npm: float = 250e3
+    radial_damping_Nspm: float = 300.0
+    slip_stiffness_per_N: float = 17.0
+    relaxation_long_m: float = 0.15
+    relaxation_lat_m: float = 0.40
+    friction_coefficient: float = 1.0
+    low_speed_damping_long_Nspm: float = 1500.0
+    low_speed_damping_lat_Nspm: float = 1500.0
+    low_speed_mps: float = 1.0
+    rr_ramp_mps: float = 0.1
+    cornering_stiffness_per_N: float = 13.5  # about 1 200 N/deg at 5 kN
+
+    def __post_init__(self):
+        for name, value in self.__dict__.items():
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise InputError(f"must be a positive number, got {value!r}",
+                                 source=f"tyre element {name}")
+
+
+class TyreSet:
+    """The four (or any number of) tyre elements of a vehicle, working on an MjModel/MjData.
+
+    Parameters
+    ----------
+    model, data : mujoco.MjModel, mujoco.MjData.
+    wheels : sequence of (corner, wheel_body_id, spin_joint_id) tuples.
+    chassis_body_id : body whose x axis is the vehicle's heading (for left/right and toe).
+    fast : the tyre model's fast path ``fast(fz_N, speed_mps, alpha_rad, gamma_rad) ->
+        (frr_N, fy_N, mz_Nm, loss_W)`` (see :mod:`mjroll.tyre`).
+    params : :class:`TyreElementParams`.
+    road_z_m : height of the flat road, m.
+    """
+
+    def __init__(self, model, data, wheels, chassis_body_id, fast, params=None,
+                 road_z_m: float = 0.0):
+        self.params = params or TyreElementParams()
+        self.fast = fast
+        # a loss-only tyre model (no lateral force) still needs a cornering force to keep
+        # the car on its line: then a linear C_alpha(F_z) is used for F_y (no loss of its own
+        # in the model's loss; the slip power still shows in the energy audit)
+        probe = fast(5000.0, 20.0, 0.01, 0.0)[1]
+        self.linear_lateral = abs(probe) < 1e-9
+        self.road_z_m = float(road_z_m)
+        self.corners = [w[0] for w in wheels]
+        self.n = len(wheels)
+        self.wheel_body = [int(w[1]) for w in wheels]
+        self.spin_joint = [int(w[2]) for w in wheels]
+        self.spin_dof = [int(model.jnt_dofadr[j]) for j in self.spin_joint]
+        self.chassis = int(chassis_body_id)
+        root = int(model.body_rootid[self.chassis])
+        for b in self.wheel_body:
+            if int(model.body_rootid[b]) != root:
+                raise InputError("wheel and chassis are not in the same kinematic tree",
+                                 source="MJCF")
+        # array views, obtained once (the buffers live as long as ``data``)
+        self._xanchor = [data.xanchor[j] for j in self.spin_joint]
+        self._xaxis = [data.xaxis[j] for j in self.spin_joint]
+        self._cvel = [data.cvel[b] for b in self.wheel_body]
+        self._xipos = [data.xipos[b] for b in self.wheel_body]
+        self._xfrc = [data.xfrc_applied[b] for b in self.wheel_body]
+        self._com = data.subtree_com[root]
+        self._chassis_xmat = data.xmat[self.chassis]
+        # state
+        self.ux = [0.0] * self.n
+        self.uy = [0.0] * self.n
+        # last evaluation, per wheel (read by the simulation for output and energy)
+        z = [0.0] * self.n
+        self.fz_N = list(z)
+        self.fx_N = list(z)
+        self.fy_N = list(z)
+        self.frr_N = list(z)
+        self.mz_Nm = list(z)
+        self.loss_W = list(z)
+        self.alpha_rad = list(z)
+        self.gamma_rad = list(z)
+        self.heading_rad = list(z)   # wheel heading minus chassis heading, in the road plane
+        self.deflection_m = list(z)
+        self.speed_mps = list(z)
+        self.spin_radps = list(z)
+        # powers delivered to the multibody system by each term (summed over wheels), W
+        self.p_rr_W = 0.0
+        self.p_slip_x_W = 0.0
+        self.p_slip_y_W = 0.0
+        self.p_vert_W = 0.0
+        self.p_vdamp_W = 0.0   # vertical damper power (<= 0)
+        # left (+1) / right (-1) from the design position: the wheel centre's lateral
+        # offset in the chassis frame decides
+        self._side = []
+        cx = data.xpos[self.chassis]
+        R = data.xmat[self.chassis]
+        for j in self.spin_joint:
+            a = data.xanchor[j]
+            dy = sum((a[i] - cx[i]) * R[3 * i + 1] for i in range(3))
+            self._side.append(1.0 if dy >= 0.0 else -1.0)
+
+    # -- stored energy of the element (for the energy audit) -------------------------------
+    def stored_energy_J(self) -> float:
+        """Elastic energy in the tyres: radial spring plus the slip-model deflections."""
+        p = self.params
+        e = 0.0
+        for i in range(self.n):
+            dl = self.deflection_m[i]
+            if dl > 0.0:
+                e += 0.5 * p.radial_stiffness_Npm * dl * dl
+        return e
+
+    def apply(self, dt: float) -> None:
+        """Compute the forces from the current state (after ``mj_step1``) and write them
+        into ``xfrc_applied`` of the wheel bodies; advance the slip states by ``dt``."""
+        p = self.params
+        R0 = p.unloaded_radius_m
+        kr = p.radial_stiffness_Npm
+        cr = p.radial_damping_Nspm
+        ckap = p.slip_stiffness_per_N
+        sx = p.relaxation_long_m
+        sy = p.relaxation_lat_m
+        mu = p.friction_coefficient
+        clx = p.low_speed_damping_long_Nspm
+        cly = p.low_speed_damping_lat_Nspm
+        vlow = p.low_speed_mps
+        vramp = p.rr_ramp_mps
+        road = self.road_z_m
+        fast = self.fast
+        cm0, cm1, cm2 = self._com.tolist()
+        R = self._chassis_xmat.tolist()
+        # chassis heading in the road plane
+        hx, hy = R[0], R[3]
+        hn = math.sqrt(hx * hx + hy * hy)
+        hx /= hn
+        hy /= hn
+        p_rr = p_sx = p_sy = p_v = p_vd = 0.0
+        for i in range(self.n):
+            c0, c1, c2 = self._xanchor[i].tolist()
+            s0, s1, s2 = self._xaxis[i].tolist()
+            # spin axis to the vehicle's left
+            if s1 * hx - s0 * hy < 0.0:  # s . (chassis left axis in road plane)
+                s0, s1, s2 = -s0, -s1, -s2
+            w0, w1, w2, v0, v1, v2 = self._cvel[i].tolist()
+            # x_t = s x n, n = (0, 0, 1)
+            xt0, xt1 = s1, -s0
+            nrm = math.sqrt(xt0 * xt0 + xt1 * xt1)
+            xt0 /= nrm
+            xt1 /= nrm
+            # y_t = n x x_t = (-xt1, xt0, 0); d = s x x_t
+            d0 = -s2 * xt1
+            d1 = s2 * xt0
+            d2 = s0 * xt1 - s1 * xt0
+            cosg = -d2
+            h = (c2 - road) / cosg
+            delta = R0 - h
+            xf = self._xfrc[i]
+            if delta <= 0.0:
+                # airborne: no force, slip states relax
+                xf[0] = xf[1] = xf[2] = xf[3] = xf[4] = xf[5] = 0.0
+                self.fz_N[i] = self.fx_N[i] = self.fy_N[i] = 0.0
+                self.frr_N[i] = self.mz_Nm[i] = self.loss_W[i] = 0.0
+                self.deflection_m[i] = 0.0
+                self.ux[i] = 0.0
+                self.uy[i] = 0.0
+                continue
+            # contact point and the velocity of the wheel's material point there
+            P0 = c0 + h * d0
+            P1 = c1 + h * d1
+            P2 = road
+            r0 = P0 - cm0
+            r1 = P1 - cm1
+            r2 = P2 - cm2
+            vp0 = v0 + w1 * r2 - w2 * r1
+            vp1 = v1 + w2 * r0 - w0 * r2
+            vp2 = v2 + w0 * r1 - w1 * r0
+            # wheel centre velocity
+            q0 = c0 - cm0
+            q1 = c1 - cm1
+            q2 = c2 - cm2
+            vc0 = v0 + w1 * q2 - w2 * q1
+            vc1 = v1 + w2 * q0 - w0 * q2
+            vc2 = v2 + w0 * q1 - w1 * q0
+            Vx = vc0 * xt0 + vc1 * xt1             # travel speed along the heading
+            vsx = vp0 * xt0 + vp1 * xt1            # longitudinal slip velocity
+            vsy = -vp0 * xt1 + vp1 * xt0           # lateral slip velocity (y_t)
+            ddelta = -vc2 / cosg
+            fz = kr * delta + cr * ddelta
+            if fz < 0.0:
+                fz = 0.0
+            aVx = abs(Vx)
+            # longitudinal slip state (implicit update, stable through standstill)
+            ux = (self.ux[i] - vsx * dt) / (1.0 + aVx * dt / sx)
+            klong = ckap * fz / sx
+            fmax = mu * fz
+            if klong * abs(ux) > fmax:
+                ux = math.copysign(fmax / klong, ux) if klong > 0.0 else 0.0
+            self.ux[i] = ux
+            lowf = 1.0 - aVx / vlow if aVx < vlow else 0.0
+            fx = klong * ux - clx * lowf * vsx
+            # lateral slip state
+            uy = (self.uy[i] - vsy * dt) / (1.0 + aVx * dt / sy)
+            if uy > sy:
+                uy = sy
+            elif uy < -sy:
+                uy = -sy
+            self.uy[i] = uy
+            alpha = math.atan(uy / sy)
+            sg = -(d0 * -xt1 + d1 * xt0)         # -d . y_t
+            gamma = math.asin(sg if sg < 1.0 else 1.0)
+            frr, fy, mz, loss = fast(fz, aVx, alpha, gamma)
+            if self.linear_lateral:
+                fy = p.cornering_stiffness_per_N * fz * alpha
+            fy -= cly * lowf * vsy
+            # friction circle (rarely active on the cycles)
+            ft2 = fx * fx + fy * fy
+            if ft2 > fmax * fmax and ft2 > 0.0:
+                sc = fmax / math.sqrt(ft2)
+                fx *= sc
+                fy *= sc
+            # force in world: fx x_t + fy y_t + fz n
+            F0 = fx * xt0 - fy * xt1
+            F1 = fx * xt1 + fy * xt0
+            F2 = fz
+            # rolling resistance moment about s, opposing the spin, ramped near zero
+            omega_s = w0 * s0 + w1 * s1 + w2 * s2
+            ramp = Vx / vramp
+            if ramp > 1.0:
+                ramp = 1.0
+            elif ramp < -1.0:
+                ramp = -1.0
+            mrr = -frr * h * ramp
+            # torque about the wheel's centre of mass
+            g0, g1, g2 = self._xipos[i].tolist()
+            a0 = P0 - g0
+            a1 = P1 - g1
+            a2 = P2 - g2
+            xf[0] = F0
+            xf[1] = F1
+            xf[2] = F2
+            xf[3] = a1 * F2 - a2 * F1 + mrr * s0
+            xf[4] = a2 * F0 - a0 * F2 + mrr * s1
+            xf[5] = a0 * F1 - a1 * F0 + mrr * s2 + mz
+            # powers delivered to the system
+            p_rr += mrr * omega_s
+            p_sx += fx * vsx
+            p_sy += fy * vsy + mz * w2
+            p_v += fz * vp2
+            p_vd -= cr * ddelta * ddelta if kr * delta + cr * ddelta > 0.0 else 0.0
+            # record
+            self.fz_N[i] = fz
+            self.fx_N[i] = fx
+            self.fy_N[i] = fy
+            self.frr_N[i] = frr
+            self.mz_Nm[i] = mz
+            self.loss_W[i] = loss
+            self.alpha_rad[i] = alpha
+            self.gamma_rad[i] = gamma
+            self.deflection_m[i] = delta
+            self.speed_mps[i] = Vx
+            self.spin_radps[i] = omega_s
+            self.heading_rad[i] = math.atan2(xt1 * hx - xt0 * hy, xt0 * hx + xt1 * hy)
+        self.p_rr_W = p_rr
+        self.p_slip_x_W = p_sx
+        self.p_slip_y_W = p_sy
+        self.p_vert_W = p_v
+        self.p_vdamp_W = p_vd
+
+    def toe_rad(self, i: int) -> float:
+        """Toe of wheel ``i`` (vehicle convention, toe-in positive), relative to the
+        chassis heading in the road plane."""
+        return -self._side[i] * self.heading_rad[i]
+
+    def camber_rad(self, i: int) -> float:
+        """Camber of wheel ``i`` to the road (vehicle convention: negative when the top
+        leans inboard)."""
+        return self._side[i] * self.gamma_rad[i]
+
+    def clear(self) -> None:
+        for xf in self._xfrc:
+            xf[:] = 0.0

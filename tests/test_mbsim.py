@@ -1,0 +1,138 @@
+"""The multibody loop on the small test car: tracking, outputs, health checks."""
+
+import math
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pytest
+
+import mb_testcar as tc
+from mjroll.driver import DriverParams, Trace
+from mjroll.errors import InputError, SimulationError
+from mjroll.multibody.sim import SimOptions, loop_closure_gap_m, simulate_cycle
+from mjroll.multibody.tyre_element import TyreElementParams
+from mjroll.tyre import get_model
+
+CYCLES = Path(__file__).resolve().parents[1] / "cycles"
+
+
+def _segment(name, t_end):
+    data = np.genfromtxt(CYCLES / name, delimiter=",", names=True)
+    keep = data["time_s"] <= t_end
+    return Trace(data["time_s"][keep], data["speed_kmh"][keep] / 3.6)
+
+
+def _driver(**kw):
+    return DriverParams(mass_kg=tc.MASS, wheel_radius_m=0.36, wheel_inertia_kgm2=tc.WHEEL_IYY,
+                        **kw)
+
+
+@pytest.fixture(scope="module")
+def ftp_run():
+    m, d = tc.build(toe_deg=0.2)
+    return simulate_cycle(m, d, _segment("ftp75.csv", 130.0), get_model("constant").fast(),
+                          driver_params=_driver())
+
+
+def test_tracking_on_ftp75_segment(ftp_run):
+    s = ftp_run.summary
+    assert s["tracking_max_abs_kmh"] <= 0.5
+    assert s["tracking_rms_kmh"] <= 0.1
+    assert ftp_run.series["speed_mps"].max() > 12.0   # the segment reaches 50 km/h
+
+
+def test_energy_balance_closes(ftp_run):
+    e = ftp_run.energy
+    assert ftp_run.summary["energy_balance_residual_rel"] <= 0.005
+    assert e["drive_work_J"] > 1e5
+    # every term is accounted for: dissipations are non-negative
+    for k in ("brake_work_J", "rolling_resistance_work_J", "long_slip_work_J",
+              "lat_slip_work_J", "suspension_damping_J", "tyre_vertical_damping_J"):
+        assert e[k] >= -1e-6, k
+
+
+def test_rolling_resistance_work_matches_tyre_loss(ftp_run):
+    """With the constant-RRC model the tyre's loss is F_rr |V|; the element applies it as a
+    moment F_rr h about the spin axis: the two integrals agree to the wheel slip."""
+    e = ftp_run.energy
+    assert e["rolling_resistance_work_J"] == pytest.approx(ftp_run.summary["rolling_loss_J"],
+                                                           rel=0.01)
+    # and it is the RRC times the load times the distance
+    assert ftp_run.summary["rolling_loss_J"] == pytest.approx(
+        get_model("constant").rrc * 9.81 * tc.MASS * ftp_run.summary["distance_m"], rel=0.01)
+
+
+def test_outputs_are_decimated_and_carry_per_wheel_columns(ftp_run):
+    s = ftp_run.series
+    dt = np.diff(s["time_s"])
+    assert np.allclose(dt, 0.1, atol=1e-9)
+    for c in ("FL", "FR", "RL", "RR"):
+        for q in ("fz_{}_N", "toe_{}_rad", "camber_{}_rad", "slip_angle_{}_rad"):
+            assert q.format(c) in s
+    summ = ftp_run.summary
+    for k in ("timestep_s", "loop_closure_max_m", "energy_balance_residual_rel"):
+        assert k in summ
+    assert summ["timestep_s"] == 0.002
+
+
+def test_braking_load_transfer_sign(ftp_run):
+    """Braking moves load to the front axle and pitches the nose down (pitch > 0)."""
+    s = ftp_run.series
+    braking = s["brake_torque_Nm"] > 500.0
+    braking &= s["speed_mps"] > 3.0
+    assert braking.sum() > 10
+    front = s["fz_FL_N"] + s["fz_FR_N"]
+    steady = (s["speed_mps"] > 3.0) & (s["brake_torque_Nm"] == 0) & (s["drive_torque_Nm"] < 300)
+    assert front[braking].mean() > front[steady].mean() + 100.0
+    assert s["pitch_rad"][braking].mean() > s["pitch_rad"][steady].mean()
+
+
+def test_progress_and_rate_option():
+    m, d = tc.build()
+    calls = []
+    run = simulate_cycle(m, d, Trace([0, 1, 4, 6], [0, 0, 5, 0]), get_model("constant").fast(),
+                         driver_params=_driver(), options=SimOptions(output_rate_hz=5.0,
+                                                                     settle_s=0.2),
+                         progress=calls.append)
+    assert calls[-1] == 1.0 and calls == sorted(calls) and len(calls) > 20
+    assert np.allclose(np.diff(run.series["time_s"]), 0.2)
+
+
+def test_blow_up_raises_simulation_error_naming_the_time():
+    m, d = tc.build()
+    stiff = TyreElementParams(radial_stiffness_Npm=5e8)  # explicit spring far beyond dt
+    with pytest.raises(SimulationError, match=r"t = \d+\.\d+ s"):
+        simulate_cycle(m, d, Trace([0, 1, 4], [0, 0, 5]), get_model("constant").fast(),
+                       driver_params=_driver(), tyre_params=stiff,
+                       options=SimOptions(settle_s=0.0))
+
+
+def test_nan_from_tyre_raises_simulation_error():
+    m, d = tc.build()
+    def bad(fz, v, a, g):
+        return (math.nan if v > 1.0 else 0.0), 0.0, 0.0, 0.0
+    with pytest.raises(SimulationError, match="NaN|unstable|exploding"):
+        simulate_cycle(m, d, Trace([0, 1, 5], [0, 0, 5]), bad, driver_params=_driver(),
+                       options=SimOptions(settle_s=0.0))
+
+
+def test_loop_closure_gap_is_the_anchor_distance():
+    xml = """<mujoco><worldbody>
+      <body name="a" pos="0 0 1"><freejoint/><geom size="0.1" contype="0" conaffinity="0"/></body>
+      <body name="b" pos="0.3 0.4 1"><freejoint/><geom size="0.1" contype="0" conaffinity="0"/></body>
+      </worldbody><equality><connect body1="a" body2="b" anchor="0 0 0"/></equality></mujoco>"""
+    m = mujoco.MjModel.from_xml_string(xml)
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    assert loop_closure_gap_m(m, d) == pytest.approx(0.0, abs=1e-12)  # closed as defined
+    d.qpos[7:10] += (0.3, 0.4, 0.0)                 # pull body b away by 0.5 m
+    mujoco.mj_forward(m, d)
+    assert loop_closure_gap_m(m, d) == pytest.approx(0.5, rel=1e-9)
+
+
+def test_run_must_start_standing():
+    m, d = tc.build()
+    with pytest.raises(InputError):
+        simulate_cycle(m, d, Trace([0, 5], [5, 5]), get_model("constant").fast(),
+                       driver_params=_driver())

@@ -1,0 +1,168 @@
+"""The tyre force element on the small test car (tests/mb_testcar.py)."""
+
+import math
+
+import mujoco
+import numpy as np
+import pytest
+
+import mb_testcar as tc
+from mjroll.driver import DriverParams, Trace
+from mjroll.errors import InputError
+from mjroll.multibody.sim import SimOptions, find_vehicle_parts, simulate_cycle
+from mjroll.multibody.tyre_element import TyreElementParams, TyreSet
+from mjroll.tyre import get_model
+
+G = 9.81
+
+
+def _linear_tyre(rrc=0.01, c_alpha_per_N=12.0):
+    """Independent tyre law for the checks: constant RRC, linear cornering stiffness."""
+    def fast(fz, v, a, g):
+        if fz <= 0.0:
+            return 0.0, 0.0, 0.0, 0.0
+        fy = c_alpha_per_N * fz * a
+        return rrc * fz, fy, 0.0, rrc * fz * v + fy * v * math.tan(a)
+    return fast
+
+
+def _driver():
+    return DriverParams(mass_kg=tc.MASS, wheel_radius_m=0.36, wheel_inertia_kgm2=tc.WHEEL_IYY)
+
+
+def _settled_loads(m, d, fast):
+    chassis, wheels = find_vehicle_parts(m)
+    ts = TyreSet(m, d, wheels, chassis, fast)
+    for c, b, j in wheels:
+        m.dof_frictionloss[m.jnt_dofadr[j]] = 500.0
+    for _ in range(1500):
+        mujoco.mj_step1(m, d)
+        ts.apply(m.opt.timestep)
+        mujoco.mj_step2(m, d)
+    mujoco.mj_step1(m, d)
+    ts.apply(0.0)
+    return ts, wheels
+
+
+def test_static_loads_balance_weight_and_moments():
+    m, d = tc.build()
+    ts, wheels = _settled_loads(m, d, _linear_tyre())
+    fz = dict(zip(ts.corners, ts.fz_N))
+    total_mass = float(sum(m.body_mass))
+    assert sum(fz.values()) == pytest.approx(total_mass * G, rel=1e-4)
+    # moment balance about the rear axle, from the bodies' actual mass positions
+    x_rear = float(d.xanchor[wheels[2][2]][0])
+    x_front = float(d.xanchor[wheels[0][2]][0])
+    moment = sum(float(m.body_mass[b]) * G * (float(d.xipos[b][0]) - x_rear)
+                 for b in range(1, m.nbody))
+    front = moment / (x_front - x_rear)
+    assert fz["FL"] + fz["FR"] == pytest.approx(front, rel=2e-3)
+    # radial deflection = load / radial stiffness
+    k = ts.params.radial_stiffness_Npm
+    for i in range(4):
+        assert ts.deflection_m[i] == pytest.approx(ts.fz_N[i] / k, rel=1e-3)
+
+
+def test_coast_down_deceleration_is_rolling_resistance_over_effective_mass():
+    """A free-rolling car decelerates at a = F_rr / (m + sum I / r^2)."""
+    rrc = 0.012
+    m, d = tc.build()
+    ts, wheels = _settled_loads(m, d, _linear_tyre(rrc=rrc))
+    for c, b, j in wheels:
+        m.dof_frictionloss[m.jnt_dofadr[j]] = 0.0
+    v0 = 20.0
+    r_l = tc.R0 - ts.deflection_m[0]
+    d.qvel[0] = v0
+    for c, b, j in wheels:
+        d.qvel[m.jnt_dofadr[j]] = v0 / (tc.R0 - ts.deflection_m[ts.corners.index(c)])
+    dt = m.opt.timestep
+    vs = []
+    for k in range(3000):
+        mujoco.mj_step1(m, d)
+        ts.apply(dt)
+        if k >= 1000:   # slip states and pitch have settled
+            vs.append(float(d.qvel[0]))
+        mujoco.mj_step2(m, d)
+    decel = -(vs[-1] - vs[0]) / (dt * (len(vs) - 1))
+    total = float(sum(m.body_mass))
+    m_eff = total + 4 * tc.WHEEL_IYY / r_l ** 2
+    assert decel == pytest.approx(rrc * total * G / m_eff, rel=0.01)
+    # the retarding force came through the tyres' longitudinal slip force: the rolling
+    # resistance less what the decelerating wheels' spin inertia gives back, 4 I a / r^2
+    assert sum(ts.fx_N) == pytest.approx(-sum(ts.frr_N) + 4 * tc.WHEEL_IYY * decel / r_l**2,
+                                         rel=2e-3)
+
+
+def test_braked_car_holds_on_a_slope_without_creep_or_chatter():
+    """Brakes on at a red light, on a 3 % grade: the car moves less than 1 mm and settles."""
+    m, d = tc.build()
+    slope = math.atan(0.03)
+    m.opt.gravity[:] = (-G * math.sin(slope), 0.0, -G * math.cos(slope))
+    trace = Trace([0.0, 20.0], [0.0, 0.0])
+    run = simulate_cycle(m, d, trace, _linear_tyre(), driver_params=_driver(),
+                         options=SimOptions(settle_s=0.5))
+    x = run.series["x_m"]
+    assert abs(x[-1] - x[0]) < 1e-3
+    v = run.series["speed_mps"]
+    tail = v[len(v) // 2:]
+    assert np.abs(tail).max() < 1e-4          # no chatter once settled
+    assert np.abs(np.diff(x[len(x) // 2:])).max() < 1e-6
+
+
+def test_toe_in_gives_inward_lateral_forces_and_the_slip_loss():
+    toe_deg = 0.5
+    m, d = tc.build(toe_deg=toe_deg)
+    c_alpha = 12.0
+    trace = Trace([0.0, 1.0, 11.0, 30.0], [0.0, 0.0, 15.0, 15.0])
+    run = simulate_cycle(m, d, trace, _linear_tyre(c_alpha_per_N=c_alpha),
+                         driver_params=_driver(), options=SimOptions(settle_s=0.5))
+    s = run.series
+    steady = s["time_s"] > 20.0
+    toe = math.radians(toe_deg)
+    for c, side in (("FL", 1), ("FR", -1), ("RL", 1), ("RR", -1)):
+        assert np.mean(s[f"toe_{c}_rad"][steady]) == pytest.approx(toe, rel=1e-3)
+        # tyre convention: alpha = -toe on the left, +toe on the right
+        assert np.mean(s[f"slip_angle_{c}_rad"][steady]) == pytest.approx(-side * toe, rel=0.02)
+        assert np.sign(np.mean(s[f"fy_{c}_N"][steady])) == -side
+    # the symmetric lateral forces cancel; the car goes straight
+    fy_sum = sum(np.mean(s[f"fy_{c}_N"][steady]) for c in ("FL", "FR", "RL", "RR"))
+    assert abs(fy_sum) < 5.0
+    # rolling loss from the tyre law on the element's own load, speed and slip angle
+    loss = sum(np.mean(s[f"loss_{c}_W"][steady]) for c in ("FL", "FR", "RL", "RR"))
+    fz = sum(np.mean(s[f"fz_{c}_N"][steady]) for c in ("FL", "FR", "RL", "RR"))
+    v = 15.0
+    assert loss == pytest.approx(0.01 * fz * v + c_alpha * fz * v * toe * math.tan(toe), rel=0.01)
+
+
+def test_negative_camber_is_measured_and_mapped_to_the_tyre_convention():
+    m, d = tc.build(camber_deg=-1.0)
+    chassis, wheels = find_vehicle_parts(m)
+    seen = []
+    def fast(fz, v, a, g):
+        seen.append(g)
+        return 0.0, 0.0, 0.0, 0.0
+    ts = TyreSet(m, d, wheels, chassis, fast)
+    seen.clear()
+    mujoco.mj_step1(m, d)
+    ts.apply(0.0)
+    cam = math.radians(-1.0)
+    for i, c in enumerate(ts.corners):
+        assert ts.camber_rad(i) == pytest.approx(cam, rel=1e-6)
+        # left wheel: gamma = +camber; right wheel: gamma = -camber
+        assert seen[i] == pytest.approx(cam if c[1] == "L" else -cam, rel=1e-6)
+
+
+def test_loss_only_tyre_model_gets_a_cornering_force():
+    m, d = tc.build()
+    chassis, wheels = find_vehicle_parts(m)
+    ts = TyreSet(m, d, wheels, chassis, get_model("constant").fast())
+    assert ts.linear_lateral
+    ts2 = TyreSet(m, d, wheels, chassis, _linear_tyre())
+    assert not ts2.linear_lateral
+
+
+@pytest.mark.parametrize("kw", [{"radial_stiffness_Npm": -1.0}, {"relaxation_long_m": 0.0},
+                                {"friction_coefficient": math.nan}])
+def test_bad_parameters(kw):
+    with pytest.raises(InputError):
+        TyreElementParams(**kw)
