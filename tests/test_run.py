@@ -86,3 +86,19 @@ def test_bad_inputs():
     with pytest.raises(InputError, match="unknown key"):
         run_cycle("nedc", tyre_model="constant", alignment={"toe": 0.1})
     assert "halfcar" in MODELS and MODELS["halfcar"] == "mjroll.halfcar:simulate"
+
+
+def test_toe_in_lateral_forces_point_inboard_and_cancel():
+    # EBM (its table): toe-in makes the left tyre push right (-y) and the right tyre left
+    # (+y); the pair cancels, and the two losses are equal (loss is even in the angles).
+    align = Alignment.from_deg(toe_front_deg=0.3, toe_rear_deg=0.3)
+    r = run_cycle("nedc", "halfcar", tyre_model="ebm", alignment=align)
+    ts = r.timeseries
+    moving = ts["speed_mps"] > 5.0
+    assert (ts.loc[moving, "lateral_force_FL_N"] < 0).all()
+    assert (ts.loc[moving, "lateral_force_FR_N"] > 0).all()
+    assert np.allclose(ts["lateral_force_FL_N"], -ts["lateral_force_FR_N"], atol=1e-6)
+    w = r.summary["rolling_loss_by_wheel_J"]
+    assert w["FL"] == pytest.approx(w["FR"], rel=1e-9)
+    # toe adds a loss over the zero-alignment (conventional) case
+    assert r.summary["rolling_loss_rel_diff"] > 0.01

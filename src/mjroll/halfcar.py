@@ -237,11 +237,12 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
 
     The car follows the trace exactly (speed = target); each axle load is split equally
     between its wheels, which run at the static toe and camber of ``alignment``. Options:
-    ``rate_hz`` (output grid, default 10 Hz). Returns a :class:`mjroll.run.ModelResult`.
+    ``rate_hz`` (output grid, default 10 Hz), ``tyre_exact`` (full tyre model instead of its
+    table). Returns a :class:`mjroll.run.ModelResult`.
     """
     import pandas as pd
 
-    from mjroll.run import ModelResult, wheel_columns
+    from mjroll.run import ModelResult, evaluate_tyre, wheel_columns
 
     options = dict(options or {})
     rate = float(options.get("rate_hz") or DEFAULT_RATE_HZ)
@@ -256,10 +257,18 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
     for i, c in enumerate(CORNERS):
         fz[i] = 0.5 * (ff if c[0] == "F" else fr)
         alpha[i, 0], gamma[i, 0] = alignment.tyre_angles_rad(c)
-    res = tyre.evaluate(fz, v[None, :], alpha, gamma)
-    frr = np.broadcast_to(res.rolling_resistance_N, (4, n))
-    fy = np.broadcast_to(res.lateral_force_N, (4, n))
-    loss = np.broadcast_to(res.loss_power_W, (4, n))
+    # Wheels of an axle share the load; with equal angles (zero alignment) their inputs are
+    # identical, so each distinct (axle, alpha, gamma) is evaluated once.
+    keys = [(c[0], alpha[i, 0], gamma[i, 0]) for i, c in enumerate(CORNERS)]
+    rows = sorted(set(keys), key=keys.index)
+    pick = [keys.index(k) for k in rows]
+    res = evaluate_tyre(tyre, fz[pick], v[None, :], alpha[pick], gamma[pick],
+                        bool(options.get("tyre_exact")))
+    back = [rows.index(k) for k in keys]
+    m = len(rows)
+    frr = np.broadcast_to(res.rolling_resistance_N, (m, n))[back]
+    fy = np.broadcast_to(res.lateral_force_N, (m, n))[back]
+    loss = np.broadcast_to(res.loss_power_W, (m, n))[back]
     if not (np.all(np.isfinite(frr)) and np.all(np.isfinite(loss))):
         bad = int(np.argmax(~(np.isfinite(frr) & np.isfinite(loss)).all(axis=0)))
         from mjroll.errors import SimulationError

@@ -7,8 +7,9 @@ imported only when used. Every model function has the same signature::
              options: dict) -> ModelResult
 
 ``tyre`` is a model of :mod:`mjroll.tyre` (``get_model``); ``options`` holds model options
-(``rate_hz`` output rate, ``progress`` callback taking a fraction 0..1, and whatever a
-model adds; unknown options are ignored). :func:`run_cycle` adds what every model shares:
+(``rate_hz`` output rate, ``progress`` callback taking a fraction 0..1, ``tyre_exact``
+to evaluate long series with the full tyre model instead of its ``evaluate_fast`` table,
+and whatever a model adds; unknown options are ignored). :func:`run_cycle` adds what every model shares:
 the conventional reference (speed-only rolling resistance at static loads and zero
 alignment, along the cycle's target speed), the common summary keys and the conventional
 columns of the time series. :func:`write_outputs` writes ``timeseries.parquet`` and
@@ -123,6 +124,13 @@ def make_tyre(vehicle: Vehicle, tyre_model: str | None = None,
     return name, get_model(name, **params)
 
 
+def evaluate_tyre(tyre, fz_N, speed_mps, slip_angle_rad, camber_rad, exact: bool = False):
+    """Vectorised tyre evaluation for long series: the model's ``evaluate_fast`` (the EBM's
+    precomputed table, within 0.5 % of the full model) unless ``exact``."""
+    fn = tyre.evaluate if exact else getattr(tyre, "evaluate_fast", tyre.evaluate)
+    return fn(fz_N, speed_mps, slip_angle_rad, camber_rad)
+
+
 def _trapz(y, t) -> float:
     y = np.asarray(y, dtype=float)
     return float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
@@ -140,7 +148,8 @@ def fine_grid(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
 
 
 # --- the conventional approach -------------------------------------------------------------
-def conventional_reference(cycle, vehicle: Vehicle, tyre, rate_hz: float = CONVENTIONAL_RATE_HZ):
+def conventional_reference(cycle, vehicle: Vehicle, tyre, rate_hz: float = CONVENTIONAL_RATE_HZ,
+                           exact: bool = False):
     """The conventional rolling loss: static wheel loads, zero toe and camber, target speed.
 
     This is the paper's "conventional approach": a rolling resistance that depends on the
@@ -151,10 +160,12 @@ def conventional_reference(cycle, vehicle: Vehicle, tyre, rate_hz: float = CONVE
     t = fine_grid(cycle.time_s, rate_hz)
     v = np.interp(t, cycle.time_s, cycle.speed_mps)
     loads = vehicle.static_wheel_loads_N()
-    fz = np.array([[loads[c]] for c in CORNERS])
-    res = tyre.evaluate(fz, v[None, :], 0.0, 0.0)
-    frr = np.broadcast_to(res.rolling_resistance_N, (4, t.size))
-    loss = np.broadcast_to(res.loss_power_W, (4, t.size))
+    # Both wheels of an axle have the same input (static load, zero angles): one row each.
+    fz = np.array([[loads["FL"]], [loads["RL"]]])
+    res = evaluate_tyre(tyre, fz, v[None, :], 0.0, 0.0, exact)
+    back = [0, 0, 1, 1]
+    frr = np.broadcast_to(res.rolling_resistance_N, (2, t.size))[back]
+    loss = np.broadcast_to(res.loss_power_W, (2, t.size))[back]
     series = {c: (frr[i], loss[i]) for i, c in enumerate(CORNERS)}
     energy = {c: _trapz(loss[i], t) for i, c in enumerate(CORNERS)}
     return t, series, energy
@@ -173,7 +184,8 @@ def simulate_conventional(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         raise InputError("the conventional model is defined at zero toe and camber; "
                          "use --model halfcar for alignment studies", source="--model")
     rate = float((options or {}).get("rate_hz") or CONVENTIONAL_RATE_HZ)
-    t, series, energy = conventional_reference(cycle, vehicle, tyre, rate)
+    t, series, energy = conventional_reference(cycle, vehicle, tyre, rate,
+                                               bool((options or {}).get("tyre_exact")))
     v = np.interp(t, cycle.time_s, cycle.speed_mps)
     a = np.asarray(cycle.accel_at(t), dtype=float)
     n = t.size
@@ -220,7 +232,8 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
         raise RuntimeError(f"model {model!r} left out time-series columns: {', '.join(missing)}")
     t = ts["time_s"].to_numpy()
 
-    t_ref, series, conv_by_wheel = conventional_reference(cyc, veh, tyre)
+    exact = bool(opts.get("tyre_exact"))
+    t_ref, series, conv_by_wheel = conventional_reference(cyc, veh, tyre, exact=exact)
     for c in CORNERS:
         frr, loss = series[c]
         ts[f"rolling_resistance_conv_{c}_N"] = np.interp(t, t_ref, frr)
@@ -259,6 +272,7 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
         "mean_rrc_conventional": conv_J / (mg * distance) if distance > 0 else 0.0,
         "speed_error_max_kmh": float(np.max(np.abs(err))) if err.size else 0.0,
         "speed_error_rms_kmh": float(np.sqrt(np.mean(err**2))) if err.size else 0.0,
+        "tyre_evaluation": "full" if exact or not hasattr(tyre, "evaluate_fast") else "fast",
     }
     for k, v in res.summary.items():
         summary.setdefault(k, v)
