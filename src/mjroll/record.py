@@ -58,9 +58,12 @@ TIMELINE = "sim_time"
 DEFAULT_RATE_HZ = 50.0
 # 10 kN of tyre force is drawn as a 1 m arrow: a static wheel load (~5 kN) reads as half a metre.
 DEFAULT_FORCE_SCALE_M_PER_N = 1.0e-4
-# Suspension points are rounded to 0.1 mm before they are stored: far below what the eye can
-# see, and repeated values compress (the file format's LZ4), which keeps a 50 Hz FTP-75 small.
-POSITION_QUANTUM_M = 1.0e-4
+# Suspension points and contact points are rounded to 0.25 mm, tyre forces to 10 N (1 mm of
+# arrow), before they are stored: far below what the eye can see in the 3D view (the time
+# series keep full precision). Rounded values repeat, a row equal to the one before is
+# dropped, and what is left compresses (LZ4 in the file), which keeps a 50 Hz FTP-75 small.
+SCENE_QUANTUM_M = 2.5e-4
+FORCE_QUANTUM_N = 10.0
 
 WHEEL_COLORS = {"FL": (31, 119, 180), "FR": (255, 127, 14), "RL": (44, 160, 44),
                 "RR": (214, 39, 40)}
@@ -172,22 +175,25 @@ class Frames:
 class FrameSampler:
     """Sampling hook for the multibody simulation: fills :class:`Frames` at ``rate_hz``.
 
-    Usage inside a simulation loop (plain attribute test per step; the copy happens only at
-    the sampling rate, a few microseconds each)::
+    Usage inside a simulation loop (one attribute test per step; the copy happens only at
+    the sampling rate and costs a few microseconds)::
 
-        sampler = options.frame_sampler            # None when no recording was asked for
+        sampler = options.get("frame_sampler")     # None when no recording was asked for
         if sampler is not None:
             sampler.bind(model)                    # once, after the MjModel is built
         ...
-        while ...:
-            mujoco.mj_step(model, data)
-            if sampler is not None and data.time >= sampler.next_time_s:
-                sampler.sample(data, contact_point_m=cp, tyre_force_N=f)   # (4, 3) each
+        while ...:                                 # after mj_step1 and the tyre forces
+            if sampler is not None and t >= sampler.next_time_s:
+                sampler.sample(data, t)
 
-    ``contact_point_m`` and ``tyre_force_N`` are optional world-frame arrays (or nested
-    sequences) in the wheel order FL, FR, RL, RR. The model needs bodies ``chassis`` and
-    ``wheel_FL`` ... ``wheel_RR``; wheel spin joints ``spin_W`` (their axis is read, else
-    the body y axis is assumed); every site is sampled (hardpoints ``LCA_F_FL`` ...).
+    ``t`` is the run's own clock (cycle time; ``data.time`` if omitted). Samples fall on the
+    grid ``k / rate_hz``. ``contact_point_m`` and ``tyre_force_N`` (world frame, (4, 3),
+    wheel order FL, FR, RL, RR) may be passed; by default the contact point is the point
+    one radius below each wheel centre and the tyre force is the force part of the wheel
+    bodies' ``xfrc_applied`` (where a tyre element that acts through ``xfrc_applied`` puts
+    the road's force on the tyre). The model needs bodies ``chassis`` and ``wheel_FL`` ...
+    ``wheel_RR``; the spin axis is read from hinge joints ``spin_W`` (else the body y axis);
+    every site is sampled (hardpoints ``LCA_F_FL`` ...).
     """
 
     def __init__(self, rate_hz: float = DEFAULT_RATE_HZ, duration_s: float | None = None):
@@ -236,6 +242,9 @@ class FrameSampler:
         self.next_time_s = 0.0
         self._bound = True
 
+    def __len__(self) -> int:
+        return self._n
+
     def _alloc(self, cap: int) -> None:
         def grow(old, shape):
             new = np.zeros((cap,) + shape)
@@ -253,16 +262,17 @@ class FrameSampler:
         self._cp = g("_cp", (4, 3))
         self._f = g("_f", (4, 3))
         self._capacity = cap
-        self._have_cp = getattr(self, "_have_cp", True)
-        self._have_f = getattr(self, "_have_f", True)
 
-    def sample(self, data, contact_point_m=None, tyre_force_N=None) -> None:
+    def sample(self, data, time_s: float | None = None, contact_point_m=None,
+               tyre_force_N=None) -> None:
         if not self._bound:
             raise RuntimeError("FrameSampler.sample called before bind(model)")
+        t = float(data.time if time_s is None else time_s)
+        if self._n and t <= self._t[self._n - 1]:
+            return  # one sample per grid point; a repeated call is ignored
         if self._n == self._capacity:
             self._alloc(2 * self._capacity)
         i = self._n
-        t = float(data.time)
         self._t[i] = t
         self._cpos[i] = data.xpos[self._chassis]
         self._cquat[i] = data.xquat[self._chassis]
@@ -271,11 +281,12 @@ class FrameSampler:
         if self._nsite:
             self._spos[i] = data.site_xpos
         if contact_point_m is None:
-            self._have_cp = False
+            self._cp[i] = self._wpos[i]
+            self._cp[i, :, 2] -= self.wheel_radius_m
         else:
             self._cp[i] = contact_point_m
         if tyre_force_N is None:
-            self._have_f = False
+            self._f[i] = data.xfrc_applied[self._wheels, :3]
         else:
             self._f[i] = tyre_force_N
         self._n = i + 1
@@ -290,8 +301,7 @@ class FrameSampler:
             wheel_quat_wxyz=self._wquat[:n].copy(),
             wheel_axis_local=self.wheel_axis_local.copy(), site_names=self.site_names,
             site_pos_m=self._spos[:n].copy() if self._nsite else None,
-            contact_point_m=self._cp[:n].copy() if (self._have_cp and n) else None,
-            tyre_force_N=self._f[:n].copy() if (self._have_f and n) else None,
+            contact_point_m=self._cp[:n].copy(), tyre_force_N=self._f[:n].copy(),
             wheel_radius_m=self.wheel_radius_m, wheel_width_m=self.wheel_width_m,
         )
 
@@ -478,33 +488,6 @@ def cumulative_energy_J(time_s: np.ndarray, power_W: np.ndarray) -> np.ndarray:
     return np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))])
 
 
-def conventional_loss_power_W(speed_target_mps, vehicle=None, tyre_model=None) -> np.ndarray:
-    """Rolling-loss power [W] of the conventional approach at each sample.
-
-    Sum over the four wheels of the tyre model's loss at the static wheel load
-    (``vehicle.static_wheel_loads_N()``), the target speed, zero slip angle and zero camber:
-    the reference that ``summary.json``'s ``rolling_loss_conventional_J`` integrates.
-    ``tyre_model`` is a model object or name from :mod:`mjroll.tyre` (default: the
-    vehicle's).
-    """
-    from mjroll import tyre as tyre_pkg
-
-    if vehicle is None:
-        from mjroll.vehicle import default_vehicle
-        vehicle = default_vehicle()
-    if tyre_model is None:
-        tyre_model = tyre_pkg.get_model(vehicle.tyre.model, **vehicle.tyre.kwargs())
-    elif isinstance(tyre_model, str):
-        kwargs = vehicle.tyre.kwargs() if tyre_model == vehicle.tyre.model else {}
-        tyre_model = tyre_pkg.get_model(tyre_model, **kwargs)
-    v = np.asarray(speed_target_mps, dtype=float)
-    total = np.zeros_like(v)
-    for fz in vehicle.static_wheel_loads_N().values():
-        res = tyre_model.evaluate(np.full_like(v, fz), v, np.zeros_like(v), np.zeros_like(v))
-        total += np.asarray(res.loss_power_W, dtype=float)
-    return total
-
-
 # ----------------------------------------------------------------------------------------
 # The recording
 # ----------------------------------------------------------------------------------------
@@ -641,7 +624,8 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
     frames : poses for the 3D scene (:class:`FrameSampler` or :func:`halfcar_frames`);
         None records the time series only.
     conventional_loss_power_W : conventional-approach loss power [W] at the time series'
-        samples (:func:`conventional_loss_power_W`); drawn beside the proposed one in
+        samples; by default the sum of the ``loss_power_conv_W_W`` columns that
+        :func:`mjroll.run.run_cycle` adds. Drawn beside the proposed loss in
         ``loss_power_W`` and, integrated, in ``rolling_loss_kJ``.
     exaggerate : factor on toe and camber in the 3D drawing (>= 1 typically; 1 = true).
     force_scale_m_per_N : arrow length per newton of tyre force [m/N].
@@ -668,6 +652,9 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
     if all(c in ts for c in loss_cols):
         proposed = sum(np.asarray(ts[c], float) for c in loss_cols)
         names, arrs, cols = ["proposed"], [proposed], [(31, 119, 180)]
+        conv_cols = [f"loss_power_conv_{w}_W" for w in WHEELS]
+        if conventional_loss_power_W is None and all(c in ts for c in conv_cols):
+            conventional_loss_power_W = sum(np.asarray(ts[c], float) for c in conv_cols)
         if conventional_loss_power_W is not None:
             conv = np.asarray(conventional_loss_power_W, dtype=float)
             if conv.shape != t.shape:
@@ -705,13 +692,28 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
                        file_size_bytes=size, entities=entities)
 
 
+def _changed_rows(*arrays: np.ndarray) -> np.ndarray:
+    """Indices of the rows that differ from the row before (the first row always counts).
+
+    The viewer shows an entity's latest row at any time, so a row equal to its predecessor
+    adds nothing but bytes: a car waiting at a red light costs no frames.
+    """
+    n = len(arrays[0])
+    diff = np.zeros(n, dtype=bool)
+    diff[0] = True
+    for a in arrays:
+        a = a.reshape(n, -1)
+        diff[1:] |= np.any(a[1:] != a[:-1], axis=1)
+    return np.flatnonzero(diff)
+
+
 def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
                 road_length_m: float | None) -> list[str]:
     import rerun as rr
+    from rerun._baseclasses import ComponentColumn
 
-    n = len(fr)
     entities = []
-    time_col = rr.TimeColumn(TIMELINE, duration=np.asarray(fr.time_s, float))
+    t_frames = np.asarray(fr.time_s, float)
     r_c = quat_to_matrix(fr.chassis_quat_wxyz)          # world <- chassis
     r_ct = np.swapaxes(r_c, -1, -2)                     # chassis <- world
     x_c = np.asarray(fr.chassis_pos_m, float)
@@ -720,27 +722,28 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
         """World points (n, k, 3) into the chassis frame."""
         return np.einsum("nij,nkj->nki", r_ct, p_world - x_c[:, None, :])
 
-    # Chassis pose in the world.
-    rec.send_columns("world/chassis", indexes=[time_col], strict=True,
-                     columns=rr.Transform3D.columns(
-                         translation=x_c.astype(np.float32),
-                         quaternion=matrix_to_quat_xyzw(r_c).astype(np.float32)))
-    entities.append("world/chassis")
+    def send_transform(entity: str, translation: np.ndarray, quat_xyzw: np.ndarray) -> None:
+        tr = translation.astype(np.float32)
+        q = quat_xyzw.astype(np.float32)
+        keep = _changed_rows(tr, q)
+        rec.send_columns(entity, indexes=[rr.TimeColumn(TIMELINE, duration=t_frames[keep])],
+                         columns=rr.Transform3D.columns(translation=tr[keep], quaternion=q[keep]),
+                         strict=True)
+        entities.append(entity)
+
+    send_transform("world/chassis", x_c, matrix_to_quat_xyzw(r_c))
 
     # Wheels relative to the chassis, toe and camber exaggerated for the drawing.
     wp_c = to_chassis(np.asarray(fr.wheel_pos_m, float))
     r_cw = np.einsum("nij,nkjl->nkil", r_ct, quat_to_matrix(fr.wheel_quat_wxyz))
     r_draw = exaggerate_wheel_rotation(r_cw, np.asarray(fr.wheel_axis_local, float), exaggerate)
-    q_draw = matrix_to_quat_xyzw(r_draw).astype(np.float32)
+    q_draw = matrix_to_quat_xyzw(r_draw)
     for k, w in enumerate(WHEELS):
         ent = f"world/chassis/wheel_{w}"
-        rec.send_columns(ent, indexes=[time_col], strict=True,
-                         columns=rr.Transform3D.columns(
-                             translation=wp_c[:, k].astype(np.float32), quaternion=q_draw[:, k]))
+        send_transform(ent, wp_c[:, k], q_draw[:, k])
         strips, colors = _tyre_wireframe(fr.wheel_radius_m, fr.wheel_width_m,
                                          np.asarray(fr.wheel_axis_local[k], float))
         rec.log(f"{ent}/tyre", rr.LineStrips3D(strips, colors=colors, radii=0.006), static=True)
-        entities.append(ent)
 
     # Body: a wireframe box placed from the wheel centres of the first frame.
     x_front = float(np.mean(wp_c[0, :2, 0]))
@@ -759,21 +762,22 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
         if strips:
             idx = np.concatenate([s[2] for s in strips])
             pts = _quantise(to_chassis(np.asarray(fr.site_pos_m, float)[:, idx]),
-                            POSITION_QUANTUM_M)
+                            SCENE_QUANTUM_M).astype(np.float32)
+            keep = _changed_rows(pts)
             lengths = [len(s[2]) for s in strips]
-            from rerun._baseclasses import ComponentColumn
-
             col = ComponentColumn(rr.LineStrips3D.descriptor_strips(),
-                                  rr.components.LineStrip3DBatch(_strip_array(pts, lengths)),
-                                  lengths=np.full(n, len(strips)))
+                                  rr.components.LineStrip3DBatch(_strip_array(pts[keep], lengths)),
+                                  lengths=np.full(len(keep), len(strips)))
             ent = "world/chassis/suspension"
             rec.log(ent, rr.LineStrips3D.from_fields(
                 colors=[PART_COLORS.get(s[1], (200, 200, 200)) for s in strips],
-                radii=[0.01] * len(strips), labels=None), static=True)
-            rec.send_columns(ent, indexes=[time_col], columns=[col], strict=True)
+                radii=[0.01] * len(strips)), static=True)
+            rec.send_columns(ent, indexes=[rr.TimeColumn(TIMELINE, duration=t_frames[keep])],
+                             columns=[col], strict=True)
             entities.append(ent)
 
     # Tyre force arrows at the contact patches.
+    n = len(fr)
     if fr.contact_point_m is not None:
         cp = np.asarray(fr.contact_point_m, float)
     else:
@@ -781,25 +785,28 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
     if fr.tyre_force_N is not None:
         f_world = np.asarray(fr.tyre_force_N, float)
     else:
+        # From the time series: rolling resistance along the chassis' -x, load along +z.
         t_src = np.asarray(ts["time_s"], float)
-        f_world = np.zeros((n, 4, 3))
+        f_local = np.zeros((n, 4, 3))
         for k, w in enumerate(WHEELS):
             for comp, key, sign in ((0, f"rolling_resistance_{w}_N", -1.0), (2, f"fz_{w}_N", 1.0)):
                 if key in ts:
-                    f_world[:, k, comp] = sign * np.interp(fr.time_s, t_src,
+                    f_local[:, k, comp] = sign * np.interp(t_frames, t_src,
                                                            np.asarray(ts[key], float))
-        # Rolling resistance opposes travel: along -x of the chassis, not of the world.
-        f_world = np.einsum("nij,nkj->nki", r_c, f_world * np.array([1.0, 1.0, 0.0])) + \
-            f_world * np.array([0.0, 0.0, 1.0])
-    cp_c = _quantise(to_chassis(cp), POSITION_QUANTUM_M)
-    f_c = _quantise(np.einsum("nij,nkj->nki", r_ct, f_world) * force_scale, POSITION_QUANTUM_M)
+        f_world = np.einsum("nij,nkj->nki", r_c, f_local * np.array([1.0, 0.0, 0.0]))
+        f_world[:, :, 2] += f_local[:, :, 2]
+    cp_c = _quantise(to_chassis(cp), SCENE_QUANTUM_M).astype(np.float32)
+    f_c = (_quantise(np.einsum("nij,nkj->nki", r_ct, f_world), FORCE_QUANTUM_N)
+           * force_scale).astype(np.float32)
+    keep = _changed_rows(cp_c, f_c)
     ent = "world/chassis/tyre_force"
     rec.log(ent, rr.Arrows3D.from_fields(colors=[WHEEL_COLORS[w] for w in WHEELS],
                                          radii=[0.015] * 4), static=True)
-    rec.send_columns(ent, indexes=[time_col], strict=True,
+    rec.send_columns(ent, indexes=[rr.TimeColumn(TIMELINE, duration=t_frames[keep])],
+                     strict=True,
                      columns=rr.Arrows3D.columns(
-                         origins=cp_c.reshape(-1, 3).astype(np.float32),
-                         vectors=f_c.reshape(-1, 3).astype(np.float32)).partition(np.full(n, 4)))
+                         origins=cp_c[keep].reshape(-1, 3),
+                         vectors=f_c[keep].reshape(-1, 3)).partition(np.full(len(keep), 4)))
     entities.append(ent)
 
     # Road: static edges and centre dashes along the travel.
@@ -816,31 +823,24 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
     return entities
 
 
-def record_from_result(path: str | os.PathLike, result, *, vehicle=None, frames=None,
+def record_from_result(path: str | os.PathLike, result, *, frames: Frames | None = None,
                        rate_hz: float = DEFAULT_RATE_HZ, exaggerate: float = 1.0) -> RecordStats:
-    """Record a finished run (``mjroll.run`` result with ``.summary`` and ``.timeseries``).
+    """Record a finished run (:class:`mjroll.run.RunResult`: ``summary``, ``timeseries``,
+    ``vehicle``).
 
     ``frames`` come from the multibody simulation's :class:`FrameSampler`; without them
-    (the half-car and the conventional model) the schematic :func:`halfcar_frames` scene
-    is drawn. The conventional loss is computed with the run's tyre model at static loads.
+    (the half-car and the conventional model) the schematic :func:`halfcar_frames` scene is
+    drawn at ``rate_hz``. The conventional loss is the run's own ``loss_power_conv_W_W``.
     """
     ts = result.timeseries
-    summary = dict(getattr(result, "summary", {}) or {})
-    if vehicle is None:
-        from mjroll.vehicle import default_vehicle
-        vehicle = default_vehicle()
-    conv = None
-    if "speed_target_mps" in ts:
-        conv = conventional_loss_power_W(np.asarray(ts["speed_target_mps"], float), vehicle,
-                                         summary.get("tyre_model"))
-    if frames is None:
-        frames = halfcar_frames(ts, vehicle, rate_hz)
+    summary = dict(getattr(result, "summary", None) or {})
+    if frames is None or len(frames) == 0:
+        frames = halfcar_frames(ts, getattr(result, "vehicle", None), rate_hz)
     title = " ".join(str(summary[k]) for k in ("cycle", "model") if k in summary) or None
-    return record_run(path, ts, frames=frames, conventional_loss_power_W=conv,
-                      exaggerate=exaggerate, title=title)
+    return record_run(path, ts, frames=frames, exaggerate=exaggerate, title=title)
 
 
 __all__ = ["Frames", "FrameSampler", "RecordStats", "record_run", "record_from_result",
-           "halfcar_frames", "conventional_loss_power_W", "cumulative_energy_J",
+           "halfcar_frames", "cumulative_energy_J",
            "default_blueprint", "exaggerate_wheel_rotation", "quat_to_matrix",
            "matrix_to_quat_xyzw", "WHEELS", "TIMELINE", "DEFAULT_RATE_HZ"]

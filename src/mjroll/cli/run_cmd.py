@@ -69,6 +69,8 @@ def register(sub) -> None:
     p.add_argument("--plot", action="store_true",
                    help="also write the paper's figures 8-13 for this run (PNG) into --out")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    from mjroll.cli.record_opts import add_rerun_options
+    add_rerun_options(p)
     p.set_defaults(func=run)
 
 
@@ -102,11 +104,14 @@ def run(args) -> int:
         options["rate_hz"] = args.rate
     if not args.quiet and not args.json and sys.stderr.isatty():
         options["progress"] = _progress
+    from mjroll.cli.record_opts import finish_rerun, prepare_rerun
+    rerun_ctx = prepare_rerun(args, options)
     result = run_cycle(args.cycle, args.model, vehicle=args.vehicle, tyre_model=args.tyre_model,
                        alignment=alignment_from_args(args), options=options)
     if options.get("progress"):
         print(file=sys.stderr)
     paths = write_outputs(result, out)
+    finish_rerun(rerun_ctx, result, args)
     figs = []
     if args.plot:
         from mjroll.figures import run_figures
