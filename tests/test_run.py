@@ -102,3 +102,14 @@ def test_toe_in_lateral_forces_point_inboard_and_cancel():
     assert w["FL"] == pytest.approx(w["FR"], rel=1e-9)
     # toe adds a loss over the zero-alignment (conventional) case
     assert r.summary["rolling_loss_rel_diff"] > 0.01
+
+
+def test_rolling_resistance_change_of_a_load_proportional_tyre_is_the_load_change():
+    r = run_cycle("ftp75", "halfcar", tyre_model="constant")
+    ts = r.timeseries
+    f0, r0 = default_vehicle().static_axle_loads_N()
+    moving = ts["speed_target_mps"] > 1.0
+    dev = max((ts.loc[moving, "fz_front_N"] / f0 - 1).abs().max(),
+              (ts.loc[moving, "fz_rear_N"] / r0 - 1).abs().max())
+    assert r.summary["rolling_resistance_change_max_rel"] == pytest.approx(dev, rel=1e-9)
+    assert 0.03 < dev < 0.1  # FTP-75: load transfer of a few per cent

@@ -251,6 +251,18 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
     work = sum(_trapz(ts[f"rolling_resistance_{c}_N"].to_numpy() * ts["speed_mps"].to_numpy(), t)
                for c in CORNERS)
 
+    # Largest relative change of an axle's rolling resistance against the conventional one
+    # while moving (the paper's Fig. 12 figure of merit, "about 12 %").
+    moving = ts["speed_target_mps"].to_numpy() > 1.0
+    rr_dev = 0.0
+    for a, b in (("FL", "FR"), ("RL", "RR")):
+        prop = (ts[f"rolling_resistance_{a}_N"] + ts[f"rolling_resistance_{b}_N"]).to_numpy()
+        conv = (ts[f"rolling_resistance_conv_{a}_N"]
+                + ts[f"rolling_resistance_conv_{b}_N"]).to_numpy()
+        ok = moving & (conv > 0)
+        if ok.any():
+            rr_dev = max(rr_dev, float(np.max(np.abs(prop[ok] / conv[ok] - 1.0))))
+
     summary = {
         "cycle": cyc.name,
         "model": str(model).lower(),
@@ -268,6 +280,7 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
         "rolling_loss_conventional_J": conv_J,
         "rolling_loss_conventional_by_wheel_J": conv_by_wheel,
         "rolling_loss_rel_diff": (loss_J - conv_J) / conv_J if conv_J else 0.0,
+        "rolling_resistance_change_max_rel": rr_dev,
         "mean_rrc": loss_J / (mg * distance) if distance > 0 else 0.0,
         "mean_rrc_conventional": conv_J / (mg * distance) if distance > 0 else 0.0,
         "speed_error_max_kmh": float(np.max(np.abs(err))) if err.size else 0.0,
