@@ -4,8 +4,9 @@ Loop (per time step ``dt``)::
 
     mj_step1                      positions, velocities, constraints (efc), passive forces
     tyres.apply(dt)               contact geometry, tyre forces -> xfrc_applied of the wheels
-    driver (every k steps)        drive torque -> qfrc_applied at the driven spin hinges,
-                                  brake torque -> dof_frictionloss of every spin hinge
+    driver (every k steps)        drive torque about the driven wheels' spin axes, reacted
+                                  by the chassis (inboard final drive), brake torque ->
+                                  dof_frictionloss of every spin hinge (reacted by the upright)
     energy accumulators           powers of every force element (plain floats)
     mj_step2                      accelerations, constraint solve, integration
 
@@ -219,7 +220,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
 
     def set_drive(total_Nm):
         for i in range(n_w):
-            qfrc_applied[spin_dof[i]] = total_Nm * drive_share[i]
+            tyres.drive_torque_Nm[i] = total_Nm * drive_share[i]
 
     # ---- settle: braked, standing --------------------------------------------------------
     saved_frictionloss = model.dof_frictionloss.copy()
@@ -261,7 +262,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         closure_max = loop_closure_gap_m(model, data)
         drive_cmd = 0.0
         brake_cmd = driver_params.hold_brake_Nm
-        drive_tq = [0.0] * n_w
+        drive_tq = tyres.drive_torque_Nm   # the tyre element applies it (reaction on the body)
         qfrc_damper = data.qfrc_damper
         qfrc_constraint = data.qfrc_constraint
         rr_loss_J = 0.0
@@ -271,7 +272,6 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         t = t0
         for step in range(n_steps + 1):
             # mj_step1 has run for this state (at the loop start, or at the end of the last step)
-            tyres.apply(dt)
             R = chassis_xmat.tolist()
             hx, hy = R[0], R[3]
             lin = qv_lin.tolist()
@@ -279,22 +279,19 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
             if step % ctl_every == 0:
                 drive_cmd, brake_cmd = driver.command(t, v, dt * ctl_every)
                 for i in range(n_w):
-                    tq = drive_cmd * drive_share[i]
-                    drive_tq[i] = tq
-                    qfrc_applied[spin_dof[i]] = tq
+                    drive_tq[i] = drive_cmd * drive_share[i]
                     frictionloss[spin_dof[i]] = brake_cmd * brake_share[i]
+            tyres.apply(dt)
             if cd > 0.0:
                 fd = -cd * v * abs(v)
-                chassis_xfrc[0] = fd * hx
+                chassis_xfrc[0] = fd * hx   # at the chassis CoM (no pitch moment from drag)
                 chassis_xfrc[1] = fd * hy
                 w_drag -= fd * v * dt
             # powers of the elements over this step (velocities at the step start)
-            p_drive = 0.0
+            p_drive = tyres.p_drive_W
             p_brake = 0.0
             for i in range(n_w):
-                om = spin_qvel[i][0]
-                p_drive += drive_tq[i] * om
-                p_brake += qfrc_constraint[spin_dof[i]] * om
+                p_brake += qfrc_constraint[spin_dof[i]] * spin_qvel[i][0]
             p_cons = float(np.dot(qfrc_constraint, qvel)) - p_brake
             w_drive += p_drive * dt
             w_brake -= p_brake * dt

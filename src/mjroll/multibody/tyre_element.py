@@ -141,6 +141,13 @@ class TyreSet:
         self._xfrc = [data.xfrc_applied[b] for b in self.wheel_body]
         self._com = data.subtree_com[root]
         self._chassis_xmat = data.xmat[self.chassis]
+        self._chassis_cvel = data.cvel[self.chassis]
+        self._chassis_xfrc = data.xfrc_applied[self.chassis]
+        # drive torque per wheel about its spin axis, N m, set by the simulation loop; it
+        # acts between the wheel and the chassis (inboard final drive, drive shafts), so
+        # its reaction goes to the body, not to the upright
+        self.drive_torque_Nm = [0.0] * len(wheels)
+        self.p_drive_W = 0.0
         # state
         self.ux = [0.0] * self.n
         self.uy = [0.0] * self.n
@@ -209,7 +216,10 @@ class TyreSet:
         hn = math.sqrt(hx * hx + hy * hy)
         hx /= hn
         hy /= hn
-        p_rr = p_sx = p_sy = p_v = p_vd = 0.0
+        p_rr = p_sx = p_sy = p_v = p_vd = p_dr = 0.0
+        wc0, wc1, wc2 = self._chassis_cvel[0:3].tolist()
+        rt0 = rt1 = rt2 = 0.0   # drive reaction torque on the chassis
+        drive = self.drive_torque_Nm
         for i in range(self.n):
             c0, c1, c2 = self._xanchor[i].tolist()
             s0, s1, s2 = self._xaxis[i].tolist()
@@ -230,9 +240,18 @@ class TyreSet:
             h = (c2 - road) / cosg
             delta = R0 - h
             xf = self._xfrc[i]
+            tq = drive[i]
+            if tq != 0.0:
+                rt0 -= tq * s0
+                rt1 -= tq * s1
+                rt2 -= tq * s2
+                p_dr += tq * ((w0 - wc0) * s0 + (w1 - wc1) * s1 + (w2 - wc2) * s2)
             if delta <= 0.0:
-                # airborne: no force, slip states relax
-                xf[0] = xf[1] = xf[2] = xf[3] = xf[4] = xf[5] = 0.0
+                # airborne: no tyre force, slip states relax
+                xf[0] = xf[1] = xf[2] = 0.0
+                xf[3] = tq * s0
+                xf[4] = tq * s1
+                xf[5] = tq * s2
                 self.fz_N[i] = self.fx_N[i] = self.fy_N[i] = 0.0
                 self.frr_N[i] = self.mz_Nm[i] = self.loss_W[i] = 0.0
                 self.deflection_m[i] = 0.0
@@ -305,6 +324,7 @@ class TyreSet:
             elif ramp < -1.0:
                 ramp = -1.0
             mrr = -frr * h * ramp
+            mt = mrr + tq
             # torque about the wheel's centre of mass
             g0, g1, g2 = self._xipos[i].tolist()
             a0 = P0 - g0
@@ -313,9 +333,9 @@ class TyreSet:
             xf[0] = F0
             xf[1] = F1
             xf[2] = F2
-            xf[3] = a1 * F2 - a2 * F1 + mrr * s0
-            xf[4] = a2 * F0 - a0 * F2 + mrr * s1
-            xf[5] = a0 * F1 - a1 * F0 + mrr * s2 + mz
+            xf[3] = a1 * F2 - a2 * F1 + mt * s0
+            xf[4] = a2 * F0 - a0 * F2 + mt * s1
+            xf[5] = a0 * F1 - a1 * F0 + mt * s2 + mz
             # powers delivered to the system
             p_rr += mrr * omega_s
             p_sx += fx * vsx
@@ -335,6 +355,11 @@ class TyreSet:
             self.speed_mps[i] = Vx
             self.spin_radps[i] = omega_s
             self.heading_rad[i] = math.atan2(xt1 * hx - xt0 * hy, xt0 * hx + xt1 * hy)
+        cx = self._chassis_xfrc
+        cx[3] = rt0
+        cx[4] = rt1
+        cx[5] = rt2
+        self.p_drive_W = p_dr
         self.p_rr_W = p_rr
         self.p_slip_x_W = p_sx
         self.p_slip_y_W = p_sy
@@ -354,3 +379,4 @@ class TyreSet:
     def clear(self) -> None:
         for xf in self._xfrc:
             xf[:] = 0.0
+        self._chassis_xfrc[3:6] = 0.0
