@@ -299,6 +299,28 @@ def loss_power_series(timeseries: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({"time_s": edges[:-1], **out})
 
 
+def rr_change_vs_conventional(timeseries: pd.DataFrame, min_speed_mps: float = 1.0) -> dict:
+    """Largest instantaneous change of each axle's rolling resistance against the conventional.
+
+    ``max |F_r,axle(t) / F_r,axle,conv(t) - 1|`` over the samples where the car moves faster
+    than ``min_speed_mps`` (the ratio is meaningless at standstill): the paper's Figs. 9-12
+    quantity ("about 12 % maximum difference in rolling resistance due to load sensitivity").
+    Empty when the series lacks the conventional columns of :func:`mjroll.run.run_cycle`.
+    """
+    out = {}
+    if "rolling_resistance_conv_FL_N" not in timeseries:
+        return out
+    moving = timeseries["speed_target_mps"].to_numpy(dtype=float) > min_speed_mps
+    for axle, wheels in (("front", WHEELS[:2]), ("rear", WHEELS[2:])):
+        frr = sum(timeseries[f"rolling_resistance_{w}_N"].to_numpy(dtype=float) for w in wheels)
+        conv = sum(timeseries[f"rolling_resistance_conv_{w}_N"].to_numpy(dtype=float)
+                   for w in wheels)
+        ok = moving & (conv > 0)
+        out[f"rr_change_max_{axle}_rel"] = (float(np.max(np.abs(frr[ok] / conv[ok] - 1.0)))
+                                           if ok.any() else None)
+    return out
+
+
 def execute(spec: RunSpec, runner: str | Callable = "mjroll.sweep:run_spec") -> dict:
     """Execute one run and return its outcome as plain data; never raises for a failed run.
 
@@ -315,6 +337,9 @@ def execute(spec: RunSpec, runner: str | Callable = "mjroll.sweep:run_spec") -> 
             )
         result = _resolve(runner)(spec)
         summary = _jsonable(result.summary)
+        # derived in the worker, from the series the driver does not receive
+        for k, v in rr_change_vs_conventional(result.timeseries).items():
+            summary.setdefault(k, v)
         outcome = {
             "key": spec.key, "status": "ok", "summary": summary,
             "loss_power": loss_power_series(result.timeseries),
@@ -468,8 +493,11 @@ def read_record(out_dir: Path, spec: RunSpec) -> dict | None:
     return record if record.get("key") == spec.key else None
 
 
-def _is_done(record: dict | None) -> bool:
-    return record is not None and record.get("status") == "ok"
+def _is_done(out_dir: Path, spec: RunSpec, record: dict | None) -> bool:
+    """Finished with identical inputs (and with its time series, if the spec wants it)."""
+    if record is None or record.get("status") != "ok":
+        return False
+    return not spec.keep_timeseries or (run_dir(out_dir, spec) / "timeseries.parquet").is_file()
 
 
 def write_record(out_dir: Path, spec: RunSpec, outcome: dict) -> dict:
@@ -518,10 +546,10 @@ def run_sweep(
     n_retry = 0
     for spec in specs:
         record = read_record(out_dir, spec)
-        if _is_done(record):
+        if _is_done(out_dir, spec, record):
             records[spec.key] = record
         else:
-            n_retry += record is not None
+            n_retry += record is not None and record.get("status") != "ok"
             todo.append(spec)
     n_skipped = len(specs) - len(todo)
     if n_skipped:

@@ -24,13 +24,11 @@ import pandas as pd
 from mjroll.sweep import load_loss_series
 
 
-def _plt():
-    import matplotlib
+def _figure(**kw):
+    # matplotlib.figure.Figure, not pyplot: no global state, no display needed
+    from matplotlib.figure import Figure
 
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
+    return Figure(layout="constrained", **kw)
 
 
 def _ok(results: pd.DataFrame) -> pd.DataFrame:
@@ -57,11 +55,11 @@ def _cycle_names(results: pd.DataFrame) -> pd.Series:
 
 def fig13_reference_difference(results: pd.DataFrame):
     """Fig. 13: (proposed - conventional) / conventional for the alignment-free runs, %."""
-    plt = _plt()
     ok = _ok(results)
     ref = ok[(ok["toe_front_deg"] == 0) & (ok["toe_rear_deg"] == 0)
              & (ok["camber_front_deg"] == 0) & (ok["camber_rear_deg"] == 0)]
-    fig, ax = plt.subplots(figsize=(6.4, 4.0), layout="constrained")
+    fig = _figure(figsize=(6.4, 4.0))
+    ax = fig.subplots()
     if ref.empty or "rolling_loss_rel_diff" not in ref:
         ax.text(0.5, 0.5, "no finished alignment-free run", ha="center", transform=ax.transAxes)
         return fig
@@ -90,17 +88,18 @@ def fig14_loss_rate(results: pd.DataFrame, sweep_dir: str | os.PathLike, model: 
     Top: total tyre loss power, 1 s means [W]; bottom: its running integral [kJ], where the
     settings separate clearly. One curve per (toe, camber) setting of ``model``.
     """
-    plt = _plt()
+    from matplotlib import colormaps
+
     ok = _ok(results)
     rows = ok[(ok["model"] == model) & (_cycle_names(ok).str.upper() == cycle.upper())]
-    fig, (ax_p, ax_e) = plt.subplots(2, 1, figsize=(9.0, 6.4), sharex=True,
-                                     layout="constrained")
+    fig = _figure(figsize=(9.0, 6.4))
+    ax_p, ax_e = fig.subplots(2, 1, sharex=True)
     if rows.empty:
         ax_p.text(0.5, 0.5, f"no finished {cycle} run of model {model}", ha="center",
                   transform=ax_p.transAxes)
         return fig
     rows = rows.sort_values(["toe_front_deg", "camber_front_deg"], ascending=[True, False])
-    cmap = plt.get_cmap("viridis", max(len(rows), 2))
+    cmap = colormaps["viridis"].resampled(max(len(rows), 2))
     for i, row in enumerate(rows.itertuples()):
         series = load_loss_series(sweep_dir, row.run_key)
         if series is None:
@@ -125,16 +124,15 @@ def fig15_relative_change(results: pd.DataFrame):
     Row 1: against the alignment-free run of the same model (``rel_change_vs_reference``);
     row 2: against the conventional approach (``rolling_loss_rel_diff``). One column per model.
     """
-    plt = _plt()
     ok = _ok(results).copy()
     models = list(dict.fromkeys(ok["model"])) or ["(none)"]
     metrics = [("rel_change_vs_reference", "vs alignment-free run"),
                ("rolling_loss_rel_diff", "vs conventional approach")]
     metrics = [m for m in metrics if m[0] in ok]
     nrows = max(len(metrics), 1)
-    fig, axes = plt.subplots(nrows, len(models), figsize=(4.2 * len(models) + 1.0,
-                                                          0.45 * 10 * nrows + 1.0),
-                             squeeze=False, layout="constrained")
+    n_settings = len(ok.drop_duplicates(["toe_front_deg", "camber_front_deg"])) if len(ok) else 1
+    fig = _figure(figsize=(4.2 * len(models) + 1.5, (0.28 * n_settings + 1.2) * nrows + 0.6))
+    axes = fig.subplots(nrows, len(models), squeeze=False)
     if ok.empty:
         axes[0][0].text(0.5, 0.5, "no finished run", ha="center")
         return fig
@@ -162,7 +160,7 @@ def fig15_relative_change(results: pd.DataFrame):
             ax.set_xticks(range(len(cycles)), cycles)
             ax.set_yticks(range(len(settings)), settings, fontsize=7)
             ax.set_title(f"{model}: {title}", fontsize=9)
-        fig.colorbar(im, ax=axes[r].tolist(), label="relative change [%]")
+        fig.colorbar(im, ax=list(axes[r]), label="relative change [%]")
     fig.suptitle("Fig. 15: relative change of the rolling loss per cycle and setting")
     return fig
 
@@ -177,14 +175,12 @@ def write_sweep_figures(results: pd.DataFrame, sweep_dir: str | os.PathLike,
 
     from mjroll.output import save_figure
 
-    plt = _plt()
     out = Path(out_dir if out_dir is not None else sweep_dir)
     written = []
 
     def save(name, fig):
         path = out / name
         save_figure(path, fig)
-        plt.close(fig)
         written.append(str(path))
 
     ok = _ok(results)

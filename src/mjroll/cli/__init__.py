@@ -23,6 +23,7 @@ COMMANDS = [
     "mjroll.cli.vehicle_cmd",
     "mjroll.cli.run_cmd",
     "mjroll.cli.sweep_cmd",
+    "mjroll.cli.paper_cmd",
 ]
 
 

@@ -1,0 +1,47 @@
+"""``mjroll paper --out DIR [--quick]``: the paper's figures and REPORT.md."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+from mjroll.cli.sweep_cmd import ProgressBar, _positive_int
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "paper", help="regenerate the paper's figures and check its findings (REPORT.md)",
+        description="Run the paper's study (NEDC, FTP-75, HWFET; toe 0/0.25/0.5 deg x camber "
+        "0/-0.5/-1 deg) with the half-car and the multibody model as a sweep (resumable), "
+        "draw the figures mjroll models and write REPORT.md comparing each of the paper's "
+        "findings with this project's numbers.")
+    p.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    p.add_argument("--quick", action="store_true",
+                   help="reduced grid (toe 0/0.5 deg x camber 0/-1 deg) for a fast look")
+    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
+                   help="local worker processes (default: one per CPU)")
+    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
+                   help="run the sweep on the Dask distributed scheduler at ADDRESS")
+    p.add_argument("--quiet", action="store_true", help="no progress bar and no messages")
+    p.add_argument("--json", action="store_true", help="print the outcome as JSON only")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from mjroll.paper import make_paper
+
+    quiet = args.quiet or args.json
+    log = None if quiet else (lambda message: print(f"mjroll paper: {message}", file=sys.stderr))
+    progress = ProgressBar() if not quiet and sys.stderr.isatty() else None
+    outcome = make_paper(args.out, quick=args.quick, workers=args.workers,
+                         scheduler=args.scheduler, progress=progress, log=log)
+    if args.json:
+        print(json.dumps(outcome, indent=2))
+    elif not args.quiet:
+        print(f"{outcome['n_runs']} runs ({outcome['n_failed']} failed), "
+              f"{len(outcome['figures'])} figures, report: {outcome['report']}")
+        words = {True: "holds", False: "does not hold", None: "n/a"}
+        for key, per_model in outcome["findings"].items():
+            verdicts = ", ".join(f"{m}: {words[v['holds']]}" for m, v in per_model.items())
+            print(f"  {key}: {verdicts}")
+    return 1 if outcome["n_failed"] else 0

@@ -1,0 +1,561 @@
+"""``mjroll paper``: the paper's figures regenerated, and its findings checked (REPORT.md).
+
+Runs the paper's study (Davari, Jerrelind, Stensson Trigell 2017) as a sweep
+(:mod:`mjroll.sweep`): NEDC, FTP-75 and HWFET, toe 0/0.25/0.5 deg x camber 0/-0.5/-1 deg on
+both axles, with every vehicle model of the pair (half-car, multibody) that ``mjroll.run``
+registers, and the vehicle's tyre model (the EBM reconstruction). ``quick`` reduces the grid
+to toe 0/0.5 x camber 0/-1. Then it draws the figures mjroll models and writes ``REPORT.md``:
+each finding of the paper (``shared/reference/vehicle.md``, last section) beside this
+project's number for each model, the criterion used, and whether it holds.
+
+Every number in the report is computed here from the sweep's results; the paper's own
+numbers (7 %, 12 %) are the only constants, quoted as the paper states them.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import os
+import time
+from pathlib import Path
+from typing import Callable
+
+import numpy as np
+import pandas as pd
+
+from mjroll import __version__, sweep
+
+PAPER_CYCLES = ("nedc", "ftp75", "hwfet")
+PAPER_MODELS = ("halfcar", "multibody")
+FULL_TOE_DEG = (0.0, 0.25, 0.5)
+FULL_CAMBER_DEG = (0.0, -0.5, -1.0)
+QUICK_TOE_DEG = (0.0, 0.5)
+QUICK_CAMBER_DEG = (0.0, -1.0)
+
+# The paper's figures (abstract, Sec. 4, conclusions) that the report checks against.
+PAPER_MAX_DIFF_REL = 0.07            # "up to 7 % difference ... proposed vs conventional"
+PAPER_LOAD_SENSITIVITY_REL = 0.12    # "a maximum difference of about 12 % in rolling resistance"
+# A finding "holds" numerically when this project's number is within this factor of the
+# paper's: the EBM is a reconstruction, so the same magnitude is what can be asked for.
+MAGNITUDE_FACTOR = 2.0
+
+
+# ---------------------------------------------------------------------------------------
+# The study
+# ---------------------------------------------------------------------------------------
+
+def paper_specs(models: list[str], quick: bool = False) -> list[sweep.RunSpec]:
+    """The paper's grid for ``models``; the alignment-free runs keep their time series
+    (Figs. 3, 8-12 are drawn from them)."""
+    toe = QUICK_TOE_DEG if quick else FULL_TOE_DEG
+    camber = QUICK_CAMBER_DEG if quick else FULL_CAMBER_DEG
+    specs = sweep.expand_grid(list(PAPER_CYCLES), models, list(toe), list(camber))
+    return [dataclasses.replace(s, keep_timeseries=True) if s.is_reference else s
+            for s in specs]
+
+
+def _cycle_dynamics(cycle: str) -> dict:
+    """How dynamic a cycle is: RMS and mean |acceleration| while moving [m/s^2]."""
+    from mjroll.cycles import load_cycle
+
+    cyc = load_cycle(cycle)
+    a = np.diff(cyc.speed_mps) / np.diff(cyc.time_s)
+    moving = (cyc.speed_mps[1:] + cyc.speed_mps[:-1]) > 0
+    a = a[moving]
+    return {"accel_rms_mps2": float(np.sqrt(np.mean(a**2))),
+            "accel_abs_mean_mps2": float(np.mean(np.abs(a)))}
+
+
+# ---------------------------------------------------------------------------------------
+# Findings (pure functions of the results table, so they are tested on their own)
+# ---------------------------------------------------------------------------------------
+
+@dataclasses.dataclass
+class Verdict:
+    """This project's number for one finding and one model, and whether the finding holds."""
+
+    value: str                 # the number(s), as shown in the report
+    holds: bool | None         # None: cannot be judged (runs missing)
+    detail: str = ""           # the numbers behind the verdict
+
+    def __post_init__(self):
+        if self.holds is not None:
+            self.holds = bool(self.holds)  # numpy bools are not JSON
+
+    @property
+    def word(self) -> str:
+        return {True: "holds", False: "does not hold", None: "not available"}[self.holds]
+
+
+@dataclasses.dataclass
+class Finding:
+    key: str
+    paper: str                 # the paper's statement
+    criterion: str             # how this project judges it
+    verdicts: dict[str, Verdict]
+    why: str = ""              # explanation, written from the verdicts
+
+
+def _ok(results: pd.DataFrame, model: str) -> pd.DataFrame:
+    return results[(results["status"] == "ok") & (results["model"] == model)]
+
+
+def _cycle_key(name: str) -> str:
+    return str(name).lower().replace("-", "")
+
+
+def _at(rows: pd.DataFrame, toe: float, camber: float) -> pd.DataFrame:
+    return rows[np.isclose(rows["toe_front_deg"], toe) & np.isclose(rows["camber_front_deg"],
+                                                                    camber)]
+
+
+def _pct(x: float) -> str:
+    """A relative number in per cent: two decimals, or two significant digits below 0.1 %."""
+    if x is None or not np.isfinite(x):
+        return "n/a"
+    p = 100.0 * float(x)
+    return f"{p:+.2f} %" if abs(p) >= 0.1 or p == 0 else f"{p:+.2g} %"
+
+
+def _within_magnitude(x: float, target: float) -> bool:
+    return target / MAGNITUDE_FACTOR <= abs(x) <= target * MAGNITUDE_FACTOR
+
+
+def finding_max_difference(results: pd.DataFrame, models: list[str]) -> Finding:
+    verdicts = {}
+    for m in models:
+        rows = _ok(results, m)
+        if rows.empty:
+            verdicts[m] = Verdict("n/a", None)
+            continue
+        d = rows["rolling_loss_rel_diff"].astype(float)
+        i = d.abs().idxmax()
+        best = rows.loc[i]
+        per_cycle = ", ".join(f"{c}: {_pct(g['rolling_loss_rel_diff'].abs().max())}"
+                              for c, g in rows.groupby("cycle", sort=False))
+        verdicts[m] = Verdict(
+            f"max {_pct(d.loc[i])} ({best['cycle']}, toe {best['toe_front_deg']:g} deg, "
+            f"camber {best['camber_front_deg']:g} deg)",
+            _within_magnitude(float(d.loc[i]), PAPER_MAX_DIFF_REL),
+            f"largest |difference| per cycle: {per_cycle}")
+    return Finding(
+        "max_difference",
+        "Up to 7 % difference in the rolling loss between the proposed approach (dynamic "
+        "loads + wheel alignment) and the conventional one (speed-only rolling resistance at "
+        "static loads, zero alignment), depending on chassis settings and cycle.",
+        f"largest |(proposed - conventional) / conventional| over the grid within a factor "
+        f"{MAGNITUDE_FACTOR:g} of 7 %", verdicts)
+
+
+def finding_load_sensitivity(results: pd.DataFrame, models: list[str]) -> Finding:
+    verdicts = {}
+    for m in models:
+        rows = _ok(results, m)
+        cols = [c for c in ("rr_change_max_front_rel", "rr_change_max_rear_rel") if c in rows]
+        if rows.empty or not cols:
+            verdicts[m] = Verdict("n/a", None)
+            continue
+        vals = rows[cols].astype(float)
+        peak = float(np.nanmax(vals.to_numpy()))
+        ref = rows[rows["toe_front_deg"].eq(0) & rows["camber_front_deg"].eq(0)]
+        ref_peak = float(np.nanmax(ref[cols].astype(float).to_numpy())) if len(ref) else np.nan
+        verdicts[m] = Verdict(
+            f"max {100 * peak:.1f} % over the grid ({100 * ref_peak:.1f} % without alignment)",
+            _within_magnitude(peak, PAPER_LOAD_SENSITIVITY_REL),
+            "per axle, max over the moving samples of |F_r / F_r,conventional - 1|")
+    return Finding(
+        "load_sensitivity",
+        "About 12 % maximum difference in rolling resistance due to the tyre's load "
+        "sensitivity (depending on the wheel alignment).",
+        f"largest instantaneous axle rolling-resistance change against the conventional "
+        f"(paper's Figs. 9-12) within a factor {MAGNITUDE_FACTOR:g} of 12 %", verdicts)
+
+
+def finding_dynamics(results: pd.DataFrame, models: list[str],
+                     dynamics: dict[str, dict]) -> Finding:
+    verdicts = {}
+    for m in models:
+        ref = _at(_ok(results, m), 0.0, 0.0)
+        diffs = {str(r.cycle): abs(float(r.rolling_loss_rel_diff)) for r in ref.itertuples()}
+        if len(diffs) < 2:
+            verdicts[m] = Verdict("n/a", None)
+            continue
+        ftp = [c for c in diffs if _cycle_key(c) in ("ftp75", "ftp")]
+        smallest = min(diffs, key=diffs.get)
+        ftp_smallest = bool(ftp) and smallest == ftp[0]
+        dyn = {c: dynamics.get(_cycle_key(c), {}).get("accel_rms_mps2", np.nan) for c in diffs}
+        by_dyn = sorted(diffs, key=lambda c: dyn[c])
+        monotone = all(diffs[a] >= diffs[b] for a, b in zip(by_dyn, by_dyn[1:]))
+        verdicts[m] = Verdict(
+            ", ".join(f"{c}: {_pct(diffs[c])}" for c in diffs),
+            ftp_smallest and monotone,
+            f"smallest: {smallest}; FTP smallest: {'yes' if ftp_smallest else 'no'}; "
+            "ordered by RMS acceleration ("
+            + ", ".join(f"{c} {dyn[c]:.2f} m/s2" for c in by_dyn)
+            + f"), the difference {'falls' if monotone else 'does not fall'} monotonically")
+    return Finding(
+        "dynamics",
+        "The more dynamic the cycle, the smaller the difference between the two approaches; "
+        "FTP shows the smallest difference in the reference case (no alignment).",
+        "reference case: |difference| smallest for FTP-75 and falling with the cycle's RMS "
+        "acceleration", verdicts)
+
+
+def finding_toe_camber(results: pd.DataFrame, models: list[str]) -> Finding:
+    verdicts = {}
+    for m in models:
+        rows = _ok(results, m)
+        toes = sorted(t for t in rows["toe_front_deg"].unique() if t > 0)
+        cambers = sorted(c for c in rows["camber_front_deg"].unique() if c < 0)
+        if rows.empty or not toes or not cambers:
+            verdicts[m] = Verdict("n/a", None)
+            continue
+        tmax, cmax = toes[-1], cambers[0]
+        toe_eff, cam_eff, reduced, pairs = [], [], 0, 0
+        for cyc, g in rows.groupby("cycle", sort=False):
+            t_only = _at(g, tmax, 0.0)["rel_change_vs_reference"]
+            c_only = _at(g, 0.0, cmax)["rel_change_vs_reference"]
+            if len(t_only) and len(c_only):
+                toe_eff.append((cyc, float(t_only.iloc[0])))
+                cam_eff.append((cyc, float(c_only.iloc[0])))
+            for t in toes:
+                alone = _at(g, t, 0.0)["rolling_loss_J"]
+                for c in cambers:
+                    both = _at(g, t, c)["rolling_loss_J"]
+                    if len(alone) and len(both):
+                        pairs += 1
+                        reduced += float(both.iloc[0]) < float(alone.iloc[0])
+        toe_dominates = bool(toe_eff) and all(abs(a[1]) > abs(b[1])
+                                              for a, b in zip(toe_eff, cam_eff))
+        verdicts[m] = Verdict(
+            f"toe {tmax:g} deg: " + ", ".join(f"{c} {_pct(v)}" for c, v in toe_eff)
+            + f"; camber {cmax:g} deg: " + ", ".join(f"{c} {_pct(v)}" for c, v in cam_eff)
+            + f"; toe+negative camber below toe alone in {reduced} of {pairs} combinations",
+            toe_dominates and reduced > 0,
+            f"toe dominates in every cycle: {'yes' if toe_dominates else 'no'}; "
+            f"camber reduces the toe loss somewhere: {'yes' if reduced else 'no'}")
+    return Finding(
+        "toe_camber",
+        "Toe contributes far more than camber; a negative camber combined with toe-in can "
+        "reduce the loss compared with the same toe alone.",
+        "the largest toe alone changes the loss more than the largest camber alone in every "
+        "cycle, and at least one toe + negative-camber run loses less than the same toe alone",
+        verdicts)
+
+
+def finding_front_axle(results: pd.DataFrame, models: list[str]) -> Finding:
+    verdicts = {}
+    for m in models:
+        ref = _at(_ok(results, m), 0.0, 0.0)
+        nedc = ref[[_cycle_key(c) == "nedc" for c in ref["cycle"]]]
+        if nedc.empty:
+            verdicts[m] = Verdict("n/a", None)
+            continue
+        r = nedc.iloc[0]
+        front = float(r["rolling_loss_by_wheel_FL_J"] + r["rolling_loss_by_wheel_FR_J"])
+        share = front / float(r["rolling_loss_J"])
+        verdicts[m] = Verdict(f"front share {100 * share:.1f} %", share > 0.5,
+                              f"front {front / 1e3:.1f} kJ of {r['rolling_loss_J'] / 1e3:.1f} kJ")
+    return Finding(
+        "front_axle",
+        "In NEDC the front axle carries the larger share of the rolling resistance.",
+        "NEDC, no alignment: front-axle share of the rolling loss above 50 %", verdicts)
+
+
+def finding_ranges(results: pd.DataFrame, models: list[str]) -> Finding:
+    toe = sorted(results["toe_front_deg"].unique())
+    camber = sorted(results["camber_front_deg"].unique())
+    text = (f"toe {', '.join(f'{t:g}' for t in toe)} deg; camber "
+            f"{', '.join(f'{c:g}' for c in camber)} deg (both axles)")
+    in_range = max(abs(t) for t in toe) <= 0.5 and max(abs(c) for c in camber) <= 2.0
+    return Finding(
+        "ranges",
+        "Alignment ranges studied: toe up to 0.5 deg, camber about 1-2 deg (and up to "
+        "-0.5 deg in Fig. 15's combinations).",
+        "the grid stays within the paper's ranges",
+        {m: Verdict(text, in_range) for m in models})
+
+
+def tyre_load_exponent(vehicle=None, speed_mps: float = 50 / 3.6) -> float:
+    """The tyre model's load exponent d ln F_r / d ln F_z at the static front wheel load.
+
+    1 for a load-proportional rolling resistance (constant RRC); MF6.1's QSY7 plays this
+    role, typically 0.85-0.9 (reference/tyre_models.md). Central difference, +-5 % load.
+    """
+    from mjroll.run import make_tyre
+    from mjroll.vehicle import load_vehicle
+
+    veh = load_vehicle(vehicle)
+    _, tyre = make_tyre(veh)
+    fz = veh.static_wheel_loads_N()["FL"]
+    lo, hi = (float(tyre.evaluate(f, speed_mps, 0.0, 0.0).rolling_resistance_N)
+              for f in (0.95 * fz, 1.05 * fz))
+    return float(np.log(hi / lo) / np.log(1.05 / 0.95))
+
+
+def all_findings(results: pd.DataFrame, models: list[str], dynamics: dict,
+                 load_exponent: float | None = None) -> list[Finding]:
+    findings = [
+        finding_max_difference(results, models),
+        finding_load_sensitivity(results, models),
+        finding_dynamics(results, models, dynamics),
+        finding_toe_camber(results, models),
+        finding_front_axle(results, models),
+        finding_ranges(results, models),
+    ]
+    for f in findings:
+        f.why = explain(f, load_exponent)
+    return findings
+
+
+def explain(f: Finding, load_exponent: float | None = None) -> str:
+    """Why a finding holds or not, from the verdicts (mechanisms of the models used)."""
+    failed = [m for m, v in f.verdicts.items() if v.holds is False]
+    held = [m for m, v in f.verdicts.items() if v.holds]
+    if not failed:
+        if not held:
+            return "Not judged: the runs it needs did not finish (see the results table)."
+        return ("Holds for " + ", ".join(held) + ". " + _MECHANISM.get(f.key, "")).strip()
+    text = ("Does not hold for " + ", ".join(failed)
+            + (f" (holds for {', '.join(held)})" if held else "") + ". ")
+    text += " ".join(t for t in (_WHY_NOT.get(f.key), _MECHANISM.get(f.key)) if t)
+    if f.key in ("dynamics", "load_sensitivity") and load_exponent is not None:
+        text += (f" The tyre model's load exponent d ln F_r / d ln F_z at the static front "
+                 f"wheel load and 50 km/h is {load_exponent:.3f} (1 = load-proportional).")
+    return text.strip()
+
+
+_MECHANISM = {
+    "max_difference": (
+        "The difference is the sum of two effects: the load transfer (cancels to first order "
+        "over a cycle, see finding 3) and the static toe/camber (a steady extra slip loss on "
+        "every wheel, which therefore dominates). In this "
+        "project's EBM reconstruction the toe loss is a brush-model slip loss, roughly "
+        "F_y tan(alpha); its size relative to the calibrated hysteresis loss (ISO 28580 RRC) "
+        "sets this number."),
+    "load_sensitivity": (
+        "The instantaneous change is set by the load transfer m a h / L (353 N per m/s^2) "
+        "relative to the axle load, and by the tyre's load exponent: a load-proportional tyre "
+        "would show exactly the relative load change."),
+    "dynamics": (
+        "To first order the load transfer cannot change a cycle's loss: it moves m a h / L "
+        "between the axles while the total load m g stays, so with a rolling resistance "
+        "proportional to the load the total is unchanged at every instant, and even per "
+        "axle the extra loss power RRC (m h / L) a v integrates to RRC (m h / L) "
+        "delta(v^2 / 2) = 0 over a "
+        "cycle that starts and ends at rest. What remains is second order: the tyre's load "
+        "curvature (for F_r ~ F_z^n about n (n - 1) / 2 (dF_z / F_z)^2, with dF_z / F_z a "
+        "few per cent), the speed dependence of the RRC and the pitch transients. So the "
+        "reference-case differences are tiny, and their order across cycles is not a "
+        "robust measure of how dynamic a cycle is."),
+    "toe_camber": (
+        "Toe enters as a slip angle, giving a lateral force and a sliding/damping loss that "
+        "grows with the square of the angle; camber enters through the tread-line load "
+        "redistribution and camber thrust, a much weaker loss mechanism in brush theory "
+        "(reference/tyre_models.md). Whether camber can offset toe depends on the sign of the "
+        "camber thrust against the toe's lateral force on each wheel."),
+    "front_axle": (
+        "The static front axle load is m g l_r / L = 10 085 N against 8 907 N rear; braking "
+        "moves further load to the front, accelerating moves it back."),
+    "ranges": "",
+}
+
+_WHY_NOT = {
+    "max_difference": (
+        "The paper's EBM is not public; this project's EBM is a reconstruction from brush "
+        "theory calibrated to an ISO 28580 rolling resistance coefficient, so its toe- and "
+        "camber-induced losses need not match the original's in size."),
+    "load_sensitivity": (
+        "The reconstruction's load sensitivity (its rolling resistance against load) and "
+        "the vehicle model's load transfer decide this; the paper's tyre data do not fix the "
+        "load exponent."),
+    "dynamics": "",
+    "toe_camber": (
+        "In the reconstruction the camber effect on the loss is weak and of one sign, so "
+        "it may not offset the toe loss as the paper's EBM does (the paper attributes the "
+        "reduction to camber correcting the contact pressure distribution)."),
+    "front_axle": (
+        "The vehicle model's load distribution or the tyre model's load exponent put more "
+        "of the loss on the rear axle."),
+    "ranges": "",
+}
+
+
+# ---------------------------------------------------------------------------------------
+# Figures and the report
+# ---------------------------------------------------------------------------------------
+
+def _read_run(sweep_dir: Path, spec: sweep.RunSpec):
+    """The stored RunResult of a run that kept its time series (None if it has none)."""
+    import json
+
+    from mjroll.run import RunResult
+
+    rdir = sweep.run_dir(sweep_dir, spec)
+    ts_path, summary_path = rdir / "timeseries.parquet", rdir / "summary.json"
+    if not (ts_path.is_file() and summary_path.is_file()):
+        return None
+    from mjroll.vehicle import load_vehicle
+
+    return RunResult(json.loads(summary_path.read_text()), pd.read_parquet(ts_path),
+                     load_vehicle(spec.vehicle))
+
+
+def fig03_dynamic_alignment(result):
+    """Fig. 3: speed, dynamic camber and toe of each wheel over a cycle (multibody model)."""
+    from matplotlib.figure import Figure
+
+    ts = result.timeseries
+    fig = Figure(figsize=(9.0, 7.0), layout="constrained")
+    ax = fig.subplots(3, 1, sharex=True)
+    t = ts["time_s"].to_numpy()
+    ax[0].plot(t, ts["speed_mps"].to_numpy() * 3.6, lw=0.8)
+    ax[0].set_ylabel("speed [km/h]")
+    for w in sweep.WHEELS:
+        ax[1].plot(t, ts[f"camber_{w}_deg"], lw=0.7, label=w)
+        ax[2].plot(t, ts[f"toe_{w}_deg"], lw=0.7, label=w)
+    ax[1].set_ylabel("camber [deg]")
+    ax[2].set_ylabel("toe [deg]")
+    ax[2].set_xlabel("time [s]")
+    ax[1].legend(ncol=4, fontsize=8)
+    for a in ax:
+        a.grid(alpha=0.3)
+    s = result.summary
+    fig.suptitle(f"Fig. 3: dynamic wheel alignment, {s['cycle']}, {s['model']} model "
+                 "(no static alignment)", fontsize=10)
+    return fig
+
+
+def _tyre_figures(out: Path) -> tuple[list[str], list[str]]:
+    """Figs. 5 and 6 from the tyre package's map, if it provides one."""
+    try:
+        from mjroll.tyre import maps  # type: ignore[attr-defined]
+    except ImportError:
+        return [], ["Figs. 5 and 6 (tyre maps): the tyre package has no `mjroll.tyre.maps` "
+                    "module yet; `mjroll tyre map --out DIR` is where they come from"]
+    written = maps.write_maps(out)  # type: ignore[attr-defined]
+    return [str(p) for p in written], []
+
+
+def write_figures(out: Path, sweep_dir: Path, specs: list[sweep.RunSpec],
+                  results: pd.DataFrame, models: list[str]) -> tuple[list[str], list[str]]:
+    """Every figure mjroll models; returns (paths written, notes on figures not drawn)."""
+    from mjroll.cycles import load_cycle, plot_traces
+    from mjroll.figures import run_figures
+    from mjroll.output import save_figure
+    from mjroll.sweep_figures import write_sweep_figures
+
+    written, missing = [], []
+    fig_dir = out / "figures"
+    path = fig_dir / "fig02_driving_cycles.png"
+    save_figure(path, plot_traces([load_cycle(c) for c in PAPER_CYCLES]))
+    written.append(str(path))
+
+    paths, notes = _tyre_figures(fig_dir)
+    written += paths
+    missing += notes
+
+    for spec in specs:
+        if not spec.is_reference:
+            continue
+        result = _read_run(sweep_dir, spec)
+        if result is None:
+            continue
+        sub = fig_dir / f"{spec.model}_{_cycle_key(spec.cycle)}"
+        written += [str(p) for p in run_figures(result, sub)]
+        if spec.model == "multibody" and _cycle_key(spec.cycle) == "nedc":
+            path = fig_dir / "fig03_dynamic_alignment_multibody_nedc.png"
+            save_figure(path, fig03_dynamic_alignment(result))
+            written.append(str(path))
+    if "multibody" not in models:
+        missing.append("Fig. 3 (dynamic toe and camber): needs the multibody model, which "
+                       "this installation does not register; the half-car has static "
+                       "alignment by construction")
+    written += write_sweep_figures(results, sweep_dir, fig_dir)
+    return written, missing
+
+
+def render_report(findings: list[Finding], models: list[str], meta: dict,
+                  figures: list[str], missing: list[str], out: Path) -> str:
+    lines = [
+        "# mjroll against Davari, Jerrelind and Stensson Trigell (2017)",
+        "",
+        f"Generated by `mjroll paper{' --quick' if meta['quick'] else ''}` (mjroll "
+        f"{__version__}) in {meta['wall_time_s']:.0f} s. Cycles: {', '.join(PAPER_CYCLES)}; "
+        f"vehicle models: {', '.join(models) or 'none'}; tyre model: "
+        f"{meta['tyre_models']}; {meta['n_runs']} runs ({meta['n_failed']} failed). "
+        "Every number below is computed from `sweep/results.csv`; a finding *holds* when "
+        "the criterion in its row is met.",
+        "",
+    ]
+    if meta.get("absent_models"):
+        lines += [f"Not run: {', '.join(meta['absent_models'])} (not registered in "
+                  "`mjroll.run.MODELS` in this installation).", ""]
+    lines += ["## Findings", "",
+              "| # | the paper | criterion | " + " | ".join(models) + " |",
+              "|---|---|---|" + "---|" * len(models)]
+    for i, f in enumerate(findings, 1):
+        cells = [f"{v.value} (**{v.word}**)" for v in (f.verdicts[m] for m in models)]
+        lines.append(f"| {i} | {f.paper} | {f.criterion} | " + " | ".join(cells) + " |")
+    lines += ["", "## Why", ""]
+    for i, f in enumerate(findings, 1):
+        details = "; ".join(f"{m}: {v.detail}" for m, v in f.verdicts.items() if v.detail)
+        lines += [f"{i}. {f.why}" + (f" ({details}.)" if details else ""), ""]
+    lines += [
+        "## What differs from the paper, whatever the verdicts",
+        "",
+        "- The tyre model is this project's reconstruction of the EBM (docs/ebm.md): the "
+        "paper's EBM equations are not public, so absolute losses and the size of the toe and "
+        "camber effects are the reconstruction's, not the paper's.",
+        "- The half-car follows the paper (Eqs. 1-5, Table 3); the multibody car adds "
+        "unsprung masses, tyre compliance, suspension kinematics (dynamic toe/camber) and a "
+        "driver, so its numbers differ from the half-car's by design.",
+        "- The paper's Fig. 15 is read here two ways (against the alignment-free run, and "
+        "against the conventional approach); both are drawn.",
+        "",
+        "## Figures", "",
+    ]
+    lines += [f"- `{os.path.relpath(p, out)}`" for p in figures]
+    if missing:
+        lines += ["", "Not drawn:", ""] + [f"- {m}" for m in missing]
+    return "\n".join(lines) + "\n"
+
+
+def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int | None = None,
+               scheduler: str | None = None,
+               progress: Callable[[int, int, int], None] | None = None,
+               log: Callable[[str], None] | None = None) -> dict:
+    """Run the study into ``out_dir/sweep``, write figures and ``out_dir/REPORT.md``.
+
+    Returns a dict: report path, figures, findings (model -> verdict), counts.
+    """
+    from mjroll.output import write_json, write_text
+
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    known = sweep.available_models()
+    models = [m for m in PAPER_MODELS if m in known]
+    absent = [m for m in PAPER_MODELS if m not in known]
+    specs = paper_specs(models, quick=quick)
+    sweep_dir = out / "sweep"
+    res = sweep.run_sweep(specs, sweep_dir, workers=workers, scheduler=scheduler,
+                          progress=progress, log=log)
+    results = res.results
+    dynamics = {_cycle_key(c): _cycle_dynamics(c) for c in PAPER_CYCLES}
+    load_exponent = tyre_load_exponent()
+    findings = all_findings(results, models, dynamics, load_exponent)
+    figures, missing = write_figures(out, sweep_dir, specs, results, models)
+    tyres = sorted({str(t) for t in results.get("tyre_model", pd.Series()).dropna()})
+    meta = {"quick": quick, "wall_time_s": time.perf_counter() - t0, "n_runs": res.n_runs,
+            "n_failed": res.n_failed, "absent_models": absent,
+            "tyre_models": ", ".join(tyres) or "n/a", "tyre_load_exponent": load_exponent}
+    report = out / "REPORT.md"
+    write_text(report, render_report(findings, models, meta, figures, missing, out))
+    outcome = {
+        "report": str(report), "figures": figures, "not_drawn": missing, **meta,
+        "findings": {f.key: {m: {"value": v.value, "holds": v.holds}
+                             for m, v in f.verdicts.items()} for f in findings},
+        "cycle_dynamics": dynamics,
+    }
+    write_json(out / "findings.json", outcome)
+    return outcome

@@ -1,0 +1,118 @@
+"""``mjroll paper``: the findings' verdicts on hand-made tables, and the whole report end to end."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from mjroll import paper
+
+
+def table(rows):
+    """A results table with the columns the findings read; rows: (model, cycle, toe, camber,
+    loss_J, rel_diff, rr_change_front, front_share)."""
+    out = []
+    for model, cycle, toe, camber, loss, rel_diff, rr_front, share in rows:
+        out.append({
+            "status": "ok", "model": model, "cycle": cycle, "toe_front_deg": toe,
+            "camber_front_deg": camber, "rolling_loss_J": loss,
+            "rolling_loss_rel_diff": rel_diff, "rr_change_max_front_rel": rr_front,
+            "rr_change_max_rear_rel": rr_front / 2,
+            "rolling_loss_by_wheel_FL_J": loss * share / 2,
+            "rolling_loss_by_wheel_FR_J": loss * share / 2,
+        })
+    t = pd.DataFrame(out)
+    ref = {(r.model, r.cycle): r.rolling_loss_J for r in t.itertuples()
+           if r.toe_front_deg == 0 and r.camber_front_deg == 0}
+    t["rel_change_vs_reference"] = [r.rolling_loss_J / ref[(r.model, r.cycle)] - 1
+                                    for r in t.itertuples()]
+    return t
+
+
+# A table shaped like the paper's claims: FTP smallest reference difference, toe dominant,
+# camber offsetting toe, front axle larger, max difference 7 %, load sensitivity 12 %.
+PAPERLIKE = table([
+    ("m", "nedc", 0.0, 0.0, 100.0, 0.020, 0.12, 0.56),
+    ("m", "nedc", 0.5, 0.0, 105.0, 0.070, 0.10, 0.56),
+    ("m", "nedc", 0.0, -1.0, 100.5, 0.025, 0.11, 0.56),
+    ("m", "nedc", 0.5, -1.0, 104.0, 0.060, 0.10, 0.56),
+    ("m", "ftp75", 0.0, 0.0, 200.0, 0.005, 0.08, 0.55),
+    ("m", "ftp75", 0.5, 0.0, 208.0, 0.045, 0.08, 0.55),
+    ("m", "ftp75", 0.0, -1.0, 200.4, 0.007, 0.08, 0.55),
+    ("m", "ftp75", 0.5, -1.0, 209.0, 0.050, 0.08, 0.55),
+    ("m", "hwfet", 0.0, 0.0, 150.0, 0.030, 0.05, 0.54),
+    ("m", "hwfet", 0.5, 0.0, 156.0, 0.070, 0.05, 0.54),
+    ("m", "hwfet", 0.0, -1.0, 150.1, 0.031, 0.05, 0.54),
+    ("m", "hwfet", 0.5, -1.0, 157.0, 0.076, 0.05, 0.54),
+])
+DYNAMICS = {"nedc": {"accel_rms_mps2": 0.5}, "ftp75": {"accel_rms_mps2": 0.7},
+            "hwfet": {"accel_rms_mps2": 0.3}}
+
+
+def test_findings_hold_on_a_paperlike_table():
+    findings = {f.key: f.verdicts["m"] for f in paper.all_findings(PAPERLIKE, ["m"], DYNAMICS)}
+    assert all(v.holds for v in findings.values()), {k: v.detail for k, v in findings.items()}
+    assert "max +7.60 % (hwfet, toe 0.5 deg, camber -1 deg)" in findings["max_difference"].value
+    assert "max 12.0 %" in findings["load_sensitivity"].value
+    assert "front share 56.0 %" in findings["front_axle"].value
+    # NEDC: 104 < 105, FTP: 209 > 208, HWFET: 157 > 156
+    assert "in 1 of 3 combinations" in findings["toe_camber"].value
+
+
+def test_findings_fail_where_the_numbers_say_so():
+    t = PAPERLIKE.copy()
+    t.loc[t.cycle == "ftp75", "rolling_loss_rel_diff"] += 0.1   # FTP no longer smallest
+    t[["rolling_loss_by_wheel_FL_J", "rolling_loss_by_wheel_FR_J"]] *= 0.8  # front < half
+    t[["rr_change_max_front_rel", "rr_change_max_rear_rel"]] = 0.03  # far from 12 %
+    found = {f.key: f for f in paper.all_findings(t, ["m"], DYNAMICS, load_exponent=0.9)}
+    assert found["max_difference"].verdicts["m"].holds is False  # now 14.5 % > 2 x 7 %
+    assert found["dynamics"].verdicts["m"].holds is False
+    assert "smallest: nedc" in found["dynamics"].verdicts["m"].detail
+    assert found["front_axle"].verdicts["m"].holds is False
+    assert found["load_sensitivity"].verdicts["m"].holds is False
+    assert found["dynamics"].why.startswith("Does not hold for m.")
+    assert "load exponent" in found["dynamics"].why
+    # a model without runs is "not available", not a pass
+    absent = paper.finding_front_axle(t, ["other"]).verdicts["other"]
+    assert absent.holds is None and absent.word == "not available"
+
+
+def test_load_exponent_of_constant_and_ebm_tyres():
+    from mjroll.vehicle import default_vehicle
+
+    # a constant RRC is load-proportional: exponent 1 exactly
+    veh = default_vehicle().with_tyre_model("constant")
+    assert paper.tyre_load_exponent(veh) == pytest.approx(1.0, abs=1e-9)
+    # the EBM reconstruction is load-sensitive like real tyres (MF6.1 QSY7 0.85-0.9 typical)
+    assert 0.7 < paper.tyre_load_exponent() < 1.0
+
+
+def test_paper_quick_end_to_end(tmp_path, monkeypatch):
+    monkeypatch.setattr(paper, "PAPER_MODELS", ("halfcar", "not-registered"))
+    out = tmp_path / "paper"
+    outcome = paper.make_paper(out, quick=True, workers=1)
+    report = (out / "REPORT.md").read_text()
+    results = pd.read_csv(out / "sweep" / "results.csv")
+    assert len(results) == 3 * 4 and (results.status == "ok").all()
+    # the report's numbers are the results table's
+    nedc = results[(results.cycle == "nedc") & (results.toe_front_deg == 0)
+                   & (results.camber_front_deg == 0)].iloc[0]
+    share = (nedc.rolling_loss_by_wheel_FL_J + nedc.rolling_loss_by_wheel_FR_J) / nedc.rolling_loss_J
+    assert f"front share {100 * share:.1f} %" in report
+    assert "Not run: not-registered" in report
+    assert report.count("| halfcar |") == 1 and report.count("\n| ") >= 7
+    for f in outcome["findings"].values():
+        assert f["halfcar"]["holds"] in (True, False)
+    for name in ("fig02_driving_cycles.png", "fig13_reference_difference.png",
+                 "fig14_nedc_loss_rate_halfcar.png", "fig15_relative_change.png",
+                 "halfcar_nedc/fig08_body_dynamics.png", "halfcar_ftp75/fig10_rolling_resistance.png",
+                 "halfcar_hwfet/fig12_load_sensitivity.png"):
+        assert (out / "figures" / name).is_file(), name
+        assert f"figures/{name}" in report
+    assert json.loads((out / "findings.json").read_text())["n_runs"] == 12
+    # a second call resumes: nothing re-runs
+    again = paper.make_paper(out, quick=True, workers=1)
+    assert again["n_runs"] == 12 and np.isfinite(again["tyre_load_exponent"])
