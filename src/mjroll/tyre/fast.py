@@ -1,0 +1,336 @@
+"""Precomputed tables of the EBM for long time series and the per-step multibody callback.
+
+The marching solver (:func:`mjroll.tyre.ebm.ebm_forces`) costs ~40 us per point, too much
+for 4 000 calls per simulated second. Its outputs are smooth in load, slip and camber and
+affine in speed to within 1e-4 of the loss (see ``docs/ebm.md``), so the table stores, at
+nodes of (Fz, |alpha|, gamma):
+
+* lateral part: F_y = F0 + F1 V, M_z = M0 + M1 V, lateral drag D = D0 + D1 V (lateral
+  dissipation / V) through two speeds V1, V2, plus D2 (1 - s(V)) for the standstill ramp;
+* vertical part at nodes of (Fz, |gamma|): hysteresis F_rr part H (rate independent, scaled
+  by the standstill ramp s(V) = tanh(V / v_ramp)) and the viscous part V_x (R1 + R2 V_x).
+
+Then F_rr = s H + V_x (R1 + R2 V_x), loss = F_rr V_x + V (D + (1 - s) D2), with V_x = V cos(alpha) and the odd
+symmetry F_y(-alpha, -gamma) = -F_y(alpha, gamma) (only alpha >= 0 is stored). Trilinear
+interpolation in (Fz, |alpha|, gamma) on uniform grids (index by division, no search), linear
+extrapolation in Fz above the last node, slip and camber clamped at the table edges.
+
+The fast path agrees with the full model within 0.5 % of the loss over Fz 1-10 kN,
+V 0-140 km/h, |alpha| <= 2 deg, |gamma| <= 3 deg (``tests/test_tyre_fast.py``).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from mjroll.errors import InputError
+from mjroll.tyre.base import TyreResult, check_inputs, rrc_from
+
+DEG = math.pi / 180.0
+_CACHE: dict = {}
+
+
+@dataclass(frozen=True)
+class TableGrid:
+    n_fz: int = 35                    # load nodes fz_max (i / (n - 1))^2
+    fz_max_N: float = 15000.0
+    n_alpha: int = 33                 # |alpha| nodes alpha_max (j / (n - 1))^2
+    alpha_max_rad: float = 4.0 * DEG
+    gamma_step_rad: float = 1.0 * DEG
+    gamma_max_rad: float = 6.0 * DEG
+    v1_mps: float = 5.0
+    v2_mps: float = 35.0
+
+
+class EBMTable:
+    """Tables built from an :class:`~mjroll.tyre.ebm.EBMModel` (see module docstring)."""
+
+    def __init__(self, grid, fz_nodes, alpha_nodes, gamma_nodes, lat, vert, v_ramp_mps):
+        self.grid = grid
+        self.fz_nodes, self.alpha_nodes, self.gamma_nodes = fz_nodes, alpha_nodes, gamma_nodes
+        self.lat = lat            # (nfz, na, ng, 9): F0, F1, M0, M1, D0, D1, F2, M2, D2
+        self.vert = vert          # (nfz, ng_half, 3): H, R0, R1 over |gamma| nodes
+        self.v_ramp_mps = v_ramp_mps
+
+    @classmethod
+    def build(cls, model, grid: TableGrid | None = None) -> "EBMTable":
+        from mjroll.tyre.ebm import ebm_forces
+
+        grid = grid or TableGrid()
+        key = (repr(model.params), model.eta_ref, grid)
+        if key in _CACHE:
+            return _CACHE[key]
+        cached = _load_disk(key)
+        if cached is not None:
+            _CACHE[key] = cached
+            return cached
+        fz = grid.fz_max_N * (np.arange(grid.n_fz) / (grid.n_fz - 1.0)) ** 2
+        al = grid.alpha_max_rad * (np.arange(grid.n_alpha) / (grid.n_alpha - 1.0)) ** 2
+        ng_half = int(round(grid.gamma_max_rad / grid.gamma_step_rad))
+        ga = grid.gamma_step_rad * np.arange(-ng_half, ng_half + 1)
+        F, A, G = np.meshgrid(fz, al, ga, indexing="ij")
+        p, eta = model.params, model.eta_ref
+        v1, v2 = grid.v1_mps, grid.v2_mps
+        r1 = ebm_forces(F, v1, A, G, p, eta)
+        r2 = ebm_forces(F, v2, A, G, p, eta)
+
+        def lin(q1, q2):
+            slope = (q2 - q1) / (v2 - v1)
+            return q1 - slope * v1, slope
+
+        def drag(r, v):
+            return (r["lateral_damping"] + r["sliding"] + r["lateral_release"]) / v
+
+        f0, f1 = lin(r1["fy_N"], r2["fy_N"])
+        m0, m1 = lin(r1["mz_Nm"], r2["mz_Nm"])
+        d0, d1 = lin(drag(r1, v1), drag(r2, v2))
+        # near standstill the hysteresis ramp s(V) removes the forward skew of the pressure,
+        # which moves the sliding zone: Q2 = Q(V -> 0, s = 0) - Q0 is blended in by (1 - s)
+        vs = 1e-4 * p.v_ramp_mps
+        r0 = ebm_forces(F, vs, A, G, p, eta)
+        lat = np.stack([f0, f1, m0, m1, d0, d1, r0["fy_N"] - f0, r0["mz_Nm"] - m0,
+                        drag(r0, vs) - d0], axis=-1)
+        # vertical part: alpha = 0, gamma >= 0 (even in gamma); per unit V_x = V here
+        Fv, Gv = np.meshgrid(fz, ga[ng_half:], indexing="ij")
+        s1 = ebm_forces(Fv, v1, 0.0, Gv, p, eta)
+        s2 = ebm_forces(Fv, v2, 0.0, Gv, p, eta)
+        h = 0.5 * (s1["hysteresis"] / v1 + s2["hysteresis"] / v2)
+        # viscous part of F_rr through the origin: R1 V_x + R2 V_x^2 (zero at standstill)
+        q1 = (s1["vertical_damping"] + s1["vertical_release"]) / v1 ** 2
+        q2 = (s2["vertical_damping"] + s2["vertical_release"]) / v2 ** 2
+        rr1, rr2 = lin(q1, q2)
+        vert = np.stack([h, rr1, rr2], axis=-1)
+        table = cls(grid, fz, al, ga, lat, vert, p.v_ramp_mps)
+        _CACHE[key] = table
+        _save_disk(key, table)
+        return table
+
+    # ------------------------------------------------------------------ vectorised
+    def evaluate(self, fz_N, speed_mps, slip_angle_rad=0.0, camber_rad=0.0) -> TyreResult:
+        fz, v, a, g = check_inputs(fz_N, speed_mps, slip_angle_rad, camber_rad)
+        shape = fz.shape
+        fz, v, a, g = (x.reshape(-1) for x in (fz, v, a, g))
+        sp = np.abs(v)
+        sgn = np.where(a < 0, -1.0, 1.0)
+        aa, gg = a * sgn, g * sgn
+        grid = self.grid
+        nfz, na, ng = self.lat.shape[:3]
+        i = np.minimum(np.floor(np.sqrt(np.maximum(fz, 0.0) / grid.fz_max_N) * (nfz - 1.0))
+                       .astype(int), nfz - 2)
+        fn = self.fz_nodes
+        tf = (np.maximum(fz, 0.0) - fn[i]) / (fn[i + 1] - fn[i])   # > 1 extrapolates        aa = np.minimum(aa, grid.alpha_max_rad)
+        ua = np.sqrt(aa / grid.alpha_max_rad) * (na - 1.0)
+        j = np.minimum(np.floor(ua).astype(int), na - 2)
+        an = self.alpha_nodes
+        ta = (aa - an[j]) / (an[j + 1] - an[j])                 # forces: linear in alpha
+        ta2 = (aa ** 2 - an[j] ** 2) / (an[j + 1] ** 2 - an[j] ** 2)   # drag: in alpha^2
+        ug = np.clip((gg - self.gamma_nodes[0]) / grid.gamma_step_rad, 0.0, ng - 1.0)
+        k = np.minimum(np.floor(ug).astype(int), ng - 2)
+        tg = ug - k
+        lat = self.lat
+        acc = np.zeros((fz.size, 9))
+        drag_cols = np.array([False, False, False, False, True, True, False, False, True])
+        for di, wi in ((0, 1 - tf), (1, tf)):
+            for dj, wj, wj2 in ((0, 1 - ta, 1 - ta2), (1, ta, ta2)):
+                for dk, wk in ((0, 1 - tg), (1, tg)):
+                    node = lat[i + di, j + dj, k + dk]
+                    acc += np.where(drag_cols, (wi * wj2 * wk)[:, None],
+                                    (wi * wj * wk)[:, None]) * node
+        nh = self.vert.shape[1]
+        uh = np.clip(np.abs(g) / grid.gamma_step_rad, 0.0, nh - 1.0)
+        kh = np.minimum(np.floor(uh).astype(int), nh - 2)
+        th = uh - kh
+        vert = np.zeros((fz.size, 3))
+        for di, wi in ((0, 1 - tf), (1, tf)):
+            for dk, wk in ((0, 1 - th), (1, th)):
+                vert += (wi * wk)[:, None] * self.vert[i + di, kh + dk]
+        vx = sp * np.cos(a)
+        s = np.tanh(sp / self.v_ramp_mps)
+        frr = np.maximum(s * vert[:, 0] + vx * (vert[:, 1] + vert[:, 2] * vx), 0.0)
+        frr = np.where(sp > 0, frr, 0.0)
+        fy = sgn * (acc[:, 0] + acc[:, 1] * sp + (1.0 - s) * acc[:, 6])
+        mz = sgn * (acc[:, 2] + acc[:, 3] * sp + (1.0 - s) * acc[:, 7])
+        loss = np.maximum(frr * vx + sp * (acc[:, 4] + acc[:, 5] * sp + (1.0 - s) * acc[:, 8]),
+                          0.0)
+        on = fz > 0
+        frr, fy, mz, loss = (np.where(on, q, 0.0).reshape(shape) for q in (frr, fy, mz, loss))
+        fzr = fz.reshape(shape)
+        return TyreResult(frr, fy, mz, loss, rrc_from(loss, fzr, v.reshape(shape), frr))
+
+    # ------------------------------------------------------------------ plain floats
+    def fast(self):
+        """Plain-float closure (fz_N, speed_mps, slip_angle_rad, camber_rad) ->
+        (frr_N, fy_N, mz_Nm, loss_W)."""
+        grid = self.grid
+        nfz, na, ng = self.lat.shape[:3]
+        nh = self.vert.shape[1]
+        lat = [tuple(map(float, row)) for row in self.lat.reshape(-1, 9)]
+        vert = [tuple(map(float, row)) for row in self.vert.reshape(-1, 3)]
+        fz_max = grid.fz_max_N
+        inv_fzmax = 1.0 / grid.fz_max_N
+        fn = [float(x) for x in self.fz_nodes]
+        inv_dfz = [1.0 / (fn[q + 1] - fn[q]) for q in range(nfz - 1)]
+        f_last = nfz - 1.0
+        a_max = grid.alpha_max_rad
+        inv_a = 1.0 / grid.alpha_max_rad
+        an = [float(x) for x in self.alpha_nodes]
+        inv_da = [1.0 / (an[q + 1] - an[q]) for q in range(na - 1)]
+        inv_da2 = [1.0 / (an[q + 1] ** 2 - an[q] ** 2) for q in range(na - 1)]
+        sqrt = math.sqrt
+        inv_g = 1.0 / grid.gamma_step_rad
+        g0 = float(self.gamma_nodes[0])
+        inv_ramp = 1.0 / self.v_ramp_mps
+        a_last, g_last, h_last = na - 1.0, ng - 1.0, nh - 1.0  # noqa: F841
+        sa, sf = ng, na * ng                      # strides of the lateral table
+        tanh, cos, isfinite = math.tanh, math.cos, math.isfinite
+
+        def fast_ebm(fz_N, speed_mps, slip_angle_rad=0.0, camber_rad=0.0):
+            if not (fz_N > 0.0):
+                if fz_N != fz_N:
+                    raise InputError("not a finite number (NaN)", source="fz_N")
+                return 0.0, 0.0, 0.0, 0.0
+            if not (isfinite(speed_mps) and isfinite(slip_angle_rad) and isfinite(camber_rad)
+                    and isfinite(fz_N)):
+                raise InputError(f"tyre input not finite: fz_N={fz_N}, speed_mps={speed_mps},"
+                                 f" slip_angle_rad={slip_angle_rad}, camber_rad={camber_rad}")
+            sp = speed_mps if speed_mps >= 0.0 else -speed_mps
+            if slip_angle_rad < 0.0:
+                sgn, aa, gg = -1.0, -slip_angle_rad, -camber_rad
+            else:
+                sgn, aa, gg = 1.0, slip_angle_rad, camber_rad
+            i = int(sqrt(fz_N * inv_fzmax) * f_last) if fz_N < fz_max else nfz - 2
+            if i > nfz - 2:
+                i = nfz - 2
+            tf = (fz_N - fn[i]) * inv_dfz[i]
+            if aa > a_max:
+                aa = a_max
+            j = int(sqrt(aa * inv_a) * a_last)
+            if j > na - 2:
+                j = na - 2
+            anj = an[j]
+            ta = (aa - anj) * inv_da[j]
+            ta2 = (aa * aa - anj * anj) * inv_da2[j]
+            u = (gg - g0) * inv_g
+            if u < 0.0:
+                u = 0.0
+            elif u > g_last:
+                u = g_last
+            k = int(u)
+            if k > ng - 2:
+                k = ng - 2
+            tg = u - k
+            n = i * sf + j * sa + k
+            c000, c001 = lat[n], lat[n + 1]
+            c010, c011 = lat[n + sa], lat[n + sa + 1]
+            c100, c101 = lat[n + sf], lat[n + sf + 1]
+            c110, c111 = lat[n + sf + sa], lat[n + sf + sa + 1]
+            uf, ua_, ug = 1.0 - tf, 1.0 - ta, 1.0 - tg
+            w00, w01, w10, w11 = uf * ua_, uf * ta, tf * ua_, tf * ta
+            w000, w001 = w00 * ug, w00 * tg
+            w010, w011 = w01 * ug, w01 * tg
+            w100, w101 = w10 * ug, w10 * tg
+            w110, w111 = w11 * ug, w11 * tg
+            f0 = (w000 * c000[0] + w001 * c001[0] + w010 * c010[0] + w011 * c011[0]
+                  + w100 * c100[0] + w101 * c101[0] + w110 * c110[0] + w111 * c111[0])
+            f1 = (w000 * c000[1] + w001 * c001[1] + w010 * c010[1] + w011 * c011[1]
+                  + w100 * c100[1] + w101 * c101[1] + w110 * c110[1] + w111 * c111[1])
+            m0 = (w000 * c000[2] + w001 * c001[2] + w010 * c010[2] + w011 * c011[2]
+                  + w100 * c100[2] + w101 * c101[2] + w110 * c110[2] + w111 * c111[2])
+            m1 = (w000 * c000[3] + w001 * c001[3] + w010 * c010[3] + w011 * c011[3]
+                  + w100 * c100[3] + w101 * c101[3] + w110 * c110[3] + w111 * c111[3])
+            f2 = (w000 * c000[6] + w001 * c001[6] + w010 * c010[6] + w011 * c011[6]
+                  + w100 * c100[6] + w101 * c101[6] + w110 * c110[6] + w111 * c111[6])
+            m2 = (w000 * c000[7] + w001 * c001[7] + w010 * c010[7] + w011 * c011[7]
+                  + w100 * c100[7] + w101 * c101[7] + w110 * c110[7] + w111 * c111[7])
+            w00, w01, w10, w11 = uf * (1.0 - ta2), uf * ta2, tf * (1.0 - ta2), tf * ta2
+            w000, w001 = w00 * ug, w00 * tg
+            w010, w011 = w01 * ug, w01 * tg
+            w100, w101 = w10 * ug, w10 * tg
+            w110, w111 = w11 * ug, w11 * tg
+            d0 = (w000 * c000[4] + w001 * c001[4] + w010 * c010[4] + w011 * c011[4]
+                  + w100 * c100[4] + w101 * c101[4] + w110 * c110[4] + w111 * c111[4])
+            d1 = (w000 * c000[5] + w001 * c001[5] + w010 * c010[5] + w011 * c011[5]
+                  + w100 * c100[5] + w101 * c101[5] + w110 * c110[5] + w111 * c111[5])
+            d2 = (w000 * c000[8] + w001 * c001[8] + w010 * c010[8] + w011 * c011[8]
+                  + w100 * c100[8] + w101 * c101[8] + w110 * c110[8] + w111 * c111[8])
+            u = (gg if gg >= 0.0 else -gg) * inv_g
+            if u > h_last:
+                u = h_last
+            kh = int(u)
+            if kh > nh - 2:
+                kh = nh - 2
+            th = u - kh
+            nv = i * nh + kh
+            e00, e01, e10, e11 = vert[nv], vert[nv + 1], vert[nv + nh], vert[nv + nh + 1]
+            v00, v01, v10, v11 = uf * (1.0 - th), uf * th, tf * (1.0 - th), tf * th
+            if sp > 0.0:
+                vx = sp * cos(aa)
+                s = tanh(sp * inv_ramp)
+                frr = (s * (v00 * e00[0] + v01 * e01[0] + v10 * e10[0]
+                                              + v11 * e11[0])
+                       + vx * (v00 * e00[1] + v01 * e01[1] + v10 * e10[1] + v11 * e11[1]
+                               + vx * (v00 * e00[2] + v01 * e01[2] + v10 * e10[2]
+                                       + v11 * e11[2])))
+                if frr < 0.0:
+                    frr = 0.0
+                loss = frr * vx + sp * (d0 + d1 * sp + (1.0 - s) * d2)
+                if loss < 0.0:
+                    loss = 0.0
+            else:
+                s = frr = loss = 0.0
+            s = 1.0 - s
+            return frr, sgn * (f0 + f1 * sp + s * f2), sgn * (m0 + m1 * sp + s * m2), loss
+
+        return fast_ebm
+
+
+# ---------------------------------------------------------------------- disk cache
+# Building the table takes a few seconds (about 1e5 marching solves). It is cached on disk
+# under a key that hashes the model parameters, the grid and the source of the solver and
+# of this module, so a code or parameter change never reads a stale table.
+# MJROLL_CACHE_DIR overrides the location; MJROLL_CACHE_DIR="" disables the cache.
+
+def _cache_file(key) -> Path | None:
+    root = os.environ.get("MJROLL_CACHE_DIR")
+    if root == "":
+        return None
+    if root is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        root = os.path.join(base, "mjroll")
+    here = Path(__file__).resolve().parent
+    h = hashlib.sha256(repr(key).encode())
+    for name in ("ebm.py", "fast.py"):
+        h.update((here / name).read_bytes())
+    return Path(root) / f"ebm_table_{h.hexdigest()[:20]}.npz"
+
+
+def _load_disk(key):
+    try:
+        path = _cache_file(key)
+        if path is None or not path.is_file():
+            return None
+        with np.load(path) as z:
+            return EBMTable(key[2], z["fz"], z["alpha"], z["gamma"], z["lat"], z["vert"],
+                            float(z["v_ramp"]))
+    except Exception:  # a corrupt or unreadable cache is rebuilt, never trusted
+        return None
+
+
+def _save_disk(key, table) -> None:
+    from mjroll.output import atomic_path
+
+    try:
+        path = _cache_file(key)
+        if path is None:
+            return
+        with atomic_path(path, suffix=".npz") as tmp:
+            np.savez(tmp, fz=table.fz_nodes, alpha=table.alpha_nodes, gamma=table.gamma_nodes,
+                     lat=table.lat, vert=table.vert, v_ramp=table.v_ramp_mps)
+    except OSError:  # read-only home: keep the in-memory table only
+        pass

@@ -1,0 +1,72 @@
+"""The EBM fast path (table) against the full marching solver over the operating range."""
+
+import math
+
+import numpy as np
+import pytest
+
+from mjroll.errors import InputError
+from mjroll.tyre import fast as fastmod
+from mjroll.tyre.ebm import EBMModel
+
+DEG = math.pi / 180.0
+
+
+@pytest.fixture(scope="module")
+def model(tmp_path_factory):
+    # a fresh table (not the user's disk cache), built by this code
+    mp = pytest.MonkeyPatch()
+    mp.setenv("MJROLL_CACHE_DIR", str(tmp_path_factory.mktemp("cache")))
+    fastmod._CACHE.clear()
+    m = EBMModel()
+    m.table()
+    yield m
+    mp.undo()
+
+
+def operating_points(n=400, seed=7):
+    rng = np.random.default_rng(seed)
+    fz = rng.uniform(1000.0, 10000.0, n)
+    v = rng.uniform(0.0, 140 / 3.6, n)
+    v[:20] = rng.uniform(0.0, 1.0, 20)              # the standstill ramp too
+    v[20] = 0.0
+    a = rng.uniform(-2.0, 2.0, n) * DEG
+    g = rng.uniform(-3.0, 3.0, n) * DEG
+    # the corners of the box
+    cf, cv, ca, cg = np.meshgrid([1000.0, 10000.0], [1 / 3.6, 140 / 3.6], [-2 * DEG, 2 * DEG],
+                                 [-3 * DEG, 3 * DEG], indexing="ij")
+    return (np.concatenate([fz, cf.ravel()]), np.concatenate([v, cv.ravel()]),
+            np.concatenate([a, ca.ravel()]), np.concatenate([g, cg.ravel()]))
+
+
+def test_fast_agrees_with_full_model(model):
+    fz, v, a, g = operating_points()
+    full = model.evaluate(fz, v, a, g)
+    tab = model.evaluate_fast(fz, v, a, g)
+    np.testing.assert_allclose(tab.loss_power_W, full.loss_power_W, rtol=0.005, atol=1e-9)
+    assert np.all(tab.loss_power_W[v == 0] == 0.0)
+    np.testing.assert_allclose(tab.rolling_resistance_N, full.rolling_resistance_N,
+                               rtol=0.005, atol=1e-9)
+    np.testing.assert_allclose(tab.lateral_force_N, full.lateral_force_N, rtol=0.01, atol=5.0)
+    np.testing.assert_allclose(tab.aligning_moment_Nm, full.aligning_moment_Nm,
+                               rtol=0.02, atol=1.0)
+    f = model.fast()
+    out = np.array([f(*x) for x in zip(fz.tolist(), v.tolist(), a.tolist(), g.tolist())])
+    np.testing.assert_allclose(out[:, 0], tab.rolling_resistance_N, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out[:, 1], tab.lateral_force_N, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out[:, 2], tab.aligning_moment_Nm, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(out[:, 3], tab.loss_power_W, rtol=1e-9, atol=1e-9)
+
+
+def test_fast_edges(model):
+    f = model.fast()
+    assert f(0.0, 10.0, 0.01, 0.0) == (0.0, 0.0, 0.0, 0.0)
+    assert f(-3.0, 10.0, 0.01, 0.0) == (0.0, 0.0, 0.0, 0.0)
+    frr, fy, mz, loss = f(5000.0, 0.0, 0.01, 0.0)
+    assert loss == 0.0 and frr == 0.0
+    with pytest.raises(InputError):
+        f(math.nan, 10.0, 0.0, 0.0)
+    with pytest.raises(ValueError):
+        f(5000.0, 10.0, math.nan, 0.0)
+    # reverse rolling: same loss, rolling resistance still >= 0
+    assert f(5000.0, -10.0, 0.0, 0.0)[3] == pytest.approx(f(5000.0, 10.0, 0.0, 0.0)[3])
