@@ -7,10 +7,10 @@
   Chassis frame = world frame at design: origin at the whole-vehicle CG, road at z = -h.
   Collision is off: tyre forces are applied by mjroll (contact.py), not MuJoCo contacts.
   Static toe/camber are applied at load time by mjroll.multibody.model (wheel shim).
-  FL: spring k = 11836.9 N/m, free length 0.8813 m (preload 4716 N), motion ratio 0.9831; damper c = 4656.0 N s/m (MR 0.9831)
-  FR: spring k = 11836.9 N/m, free length 0.8813 m (preload 4716 N), motion ratio 0.9831; damper c = 4656.0 N s/m (MR 0.9831)
-  RL: spring k = 93799.1 N/m, free length 0.3505 m (preload 7045 N), motion ratio 0.5715; damper c = 4885.3 N s/m (MR 0.8464)
-  RR: spring k = 93799.1 N/m, free length 0.3505 m (preload 7045 N), motion ratio 0.5715; damper c = 4885.3 N s/m (MR 0.8464)
+  FL: spring k = 11720.9 N/m, free length 0.8852 m (preload 4716 N), motion ratio 0.9831; damper c = 4656.0 N s/m (MR 0.9831)
+  FR: spring k = 11720.9 N/m, free length 0.8852 m (preload 4716 N), motion ratio 0.9831; damper c = 4656.0 N s/m (MR 0.9831)
+  RL: spring k = 78338.5 N/m, free length 0.3653 m (preload 7045 N), motion ratio 0.5715; damper c = 4885.3 N s/m (MR 0.8464)
+  RR: spring k = 78338.5 N/m, free length 0.3653 m (preload 7045 N), motion ratio 0.5715; damper c = 4885.3 N s/m (MR 0.8464)
 -->
 <mujoco model="mjroll_suv">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
@@ -19,7 +19,7 @@
   <default>
     <geom contype="0" conaffinity="0" group="1" rgba="0.6 0.6 0.65 1"/>
     <site size="0.012" group="4" rgba="1 0.2 0.2 1"/>
-    <equality solref="0.004 1" solimp="0.95 0.99 0.001 0.5 2"/>
+    <equality solref="0.004 1" solimp="0.9999 0.9999 0.001 0.5 2"/>
     <joint damping="0" armature="0"/>
     <default class="arm"><geom type="capsule" size="0.015" rgba="0.3 0.3 0.35 1"/></default>
     <default class="link"><geom type="capsule" size="0.010" rgba="0.8 0.6 0.2 1"/></default>
@@ -35,72 +35,72 @@
   <worldbody>
     <body name="chassis" pos="0 0 0.506">
       <freejoint name="chassis_free"/>
-      <inertial pos="0.0124477 0 0.0184513" mass="1731.2" fullinertia="1385.98 3071.13 3898.93 0 7.19987 0"/>
+      <inertial pos="0.0124477192 0 0.0184513094" mass="1731.2" fullinertia="1385.98203 3071.12592 3898.92563 0 7.1998713 0"/>
       <geom class="body" pos="0 0 0.15" size="2.2 0.62 0.32"/>
       <site name="CG" pos="0 0 0" size="0.03" rgba="1 1 0 1"/>
-      <site name="LCA_F_FL" pos="1.57151 0.395378 -0.21886"/>
-      <site name="LCA_B_FL" pos="1.25782 0.423318 -0.2849"/>
-      <site name="SPRING_C_FL" pos="1.21718 0.590958 0.30946"/>
-      <site name="SHOCK_C_FL" pos="1.21718 0.590958 0.30946"/>
-      <site name="LCA_F_FR" pos="1.57151 -0.395378 -0.21886"/>
-      <site name="LCA_B_FR" pos="1.25782 -0.423318 -0.2849"/>
-      <site name="SPRING_C_FR" pos="1.21718 -0.590958 0.30946"/>
-      <site name="SHOCK_C_FR" pos="1.21718 -0.590958 0.30946"/>
-      <site name="UCA_F_RL" pos="-1.32314 0.5079 -0.0933146"/>
-      <site name="UCA_B_RL" pos="-1.5238 0.45202 -0.0399746"/>
-      <site name="LCA_F_RL" pos="-1.24948 0.46218 -0.235555"/>
-      <site name="LCA_B_RL" pos="-1.6508 0.30978 -0.281275"/>
-      <site name="SHOCK_C_RL" pos="-1.57206 0.5587 0.208945"/>
-      <site name="SPRING_C_RL" pos="-1.59746 0.49774 -0.0577546"/>
-      <site name="TIEROD_C_RL" pos="-1.6965 0.24851 -0.177455"/>
-      <site name="UCA_F_RR" pos="-1.32314 -0.5079 -0.0933146"/>
-      <site name="UCA_B_RR" pos="-1.5238 -0.45202 -0.0399746"/>
-      <site name="LCA_F_RR" pos="-1.24948 -0.46218 -0.235555"/>
-      <site name="LCA_B_RR" pos="-1.6508 -0.30978 -0.281275"/>
-      <site name="SHOCK_C_RR" pos="-1.57206 -0.5587 0.208945"/>
-      <site name="SPRING_C_RR" pos="-1.59746 -0.49774 -0.0577546"/>
-      <site name="TIEROD_C_RR" pos="-1.6965 -0.24851 -0.177455"/>
+      <site name="LCA_F_FL" pos="1.57151 0.395378 -0.218859756"/>
+      <site name="LCA_B_FL" pos="1.25782 0.423318 -0.284899756"/>
+      <site name="SPRING_C_FL" pos="1.21718 0.590958 0.309460244"/>
+      <site name="SHOCK_C_FL" pos="1.21718 0.590958 0.309460244"/>
+      <site name="LCA_F_FR" pos="1.57151 -0.395378 -0.218859756"/>
+      <site name="LCA_B_FR" pos="1.25782 -0.423318 -0.284899756"/>
+      <site name="SPRING_C_FR" pos="1.21718 -0.590958 0.309460244"/>
+      <site name="SHOCK_C_FR" pos="1.21718 -0.590958 0.309460244"/>
+      <site name="UCA_F_RL" pos="-1.32314 0.5079 -0.0933145639"/>
+      <site name="UCA_B_RL" pos="-1.5238 0.45202 -0.0399745639"/>
+      <site name="LCA_F_RL" pos="-1.24948 0.46218 -0.235554564"/>
+      <site name="LCA_B_RL" pos="-1.6508 0.30978 -0.281274564"/>
+      <site name="SHOCK_C_RL" pos="-1.57206 0.5587 0.208945436"/>
+      <site name="SPRING_C_RL" pos="-1.59746 0.49774 -0.0577545639"/>
+      <site name="TIEROD_C_RL" pos="-1.6965 0.24851 -0.177454564"/>
+      <site name="UCA_F_RR" pos="-1.32314 -0.5079 -0.0933145639"/>
+      <site name="UCA_B_RR" pos="-1.5238 -0.45202 -0.0399745639"/>
+      <site name="LCA_F_RR" pos="-1.24948 -0.46218 -0.235554564"/>
+      <site name="LCA_B_RR" pos="-1.6508 -0.30978 -0.281274564"/>
+      <site name="SHOCK_C_RR" pos="-1.57206 -0.5587 0.208945436"/>
+      <site name="SPRING_C_RR" pos="-1.59746 -0.49774 -0.0577545639"/>
+      <site name="TIEROD_C_RR" pos="-1.6965 -0.24851 -0.177454564"/>
       <body name="rack_F">
-        <inertial pos="1.101 0 -0.17917" mass="4" fullinertia="0.083292 0.0018 0.083292 0 0 0"/>
+        <inertial pos="1.101 0 -0.179169756" mass="4" fullinertia="0.0832920051 0.0018 0.0832920051 0 0 0"/>
         <joint name="rack_F_slide" type="slide" axis="0 1 0" range="-0.08 0.08"/>
-        <geom class="link" size="0.02" fromto="1.101 0.249938 -0.17917 1.101 -0.249938 -0.17917"/>
-        <site name="TIEROD_C_FL" pos="1.101 0.249938 -0.17917"/>
-        <site name="TIEROD_C_FR" pos="1.101 -0.249938 -0.17917"/>
+        <geom class="link" size="0.02" fromto="1.101 0.249938 -0.179169756 1.101 -0.249938 -0.179169756"/>
+        <site name="TIEROD_C_FL" pos="1.101 0.249938 -0.179169756"/>
+        <site name="TIEROD_C_FR" pos="1.101 -0.249938 -0.179169756"/>
         <body name="tierod_FL">
-          <inertial pos="1.101 0.43734 -0.169805" mass="1.2" fullinertia="0.0140829 0.000169745 0.0140481 0 0 -0.000695278"/>
-          <joint name="tierod_ball_FL" type="ball" pos="1.101 0.249938 -0.17917" range="0 0.8" damping="0.01"/>
-          <geom class="link" fromto="1.101 0.249938 -0.17917 1.101 0.624742 -0.16044"/>
+          <inertial pos="1.101 0.43733988 -0.169804756" mass="1.2" fullinertia="0.0140828671 0.000169744997 0.0140481221 0 0 -0.000695277916"/>
+          <joint name="tierod_ball_FL" type="ball" pos="1.101 0.249938 -0.179169756" range="0 0.8" damping="0.01"/>
+          <geom class="link" fromto="1.101 0.249938 -0.179169756 1.101 0.624741759 -0.160439756"/>
         </body>
         <body name="tierod_FR">
-          <inertial pos="1.101 -0.43734 -0.169805" mass="1.2" fullinertia="0.0140829 0.000169745 0.0140481 0 0 0.000695278"/>
-          <joint name="tierod_ball_FR" type="ball" pos="1.101 -0.249938 -0.17917" range="0 0.8" damping="0.01"/>
-          <geom class="link" fromto="1.101 -0.249938 -0.17917 1.101 -0.624742 -0.16044"/>
+          <inertial pos="1.101 -0.43733988 -0.169804756" mass="1.2" fullinertia="0.0140828671 0.000169744997 0.0140481221 0 0 0.000695277916"/>
+          <joint name="tierod_ball_FR" type="ball" pos="1.101 -0.249938 -0.179169756" range="0 0.8" damping="0.01"/>
+          <geom class="link" fromto="1.101 -0.249938 -0.179169756 1.101 -0.624741759 -0.160439756"/>
         </body>
       </body>
       <!-- FL: McPherson strut -->
       <body name="lca_FL">
-        <inertial pos="1.3718 0.561113 -0.257595" mass="4.5" fullinertia="0.0350129 0.00800742 0.0373121 0.00828818 -0.000312107 0.00110509"/>
-        <joint name="lca_pivot_FL" type="hinge" pos="1.57151 0.395378 -0.21886" axis="0.974854 -0.0868291 0.205232" range="-0.45 0.45"/>
-        <geom class="arm" fromto="1.57151 0.395378 -0.21886 1.32894 0.712878 -0.26331"/>
-        <geom class="arm" fromto="1.25782 0.423318 -0.2849 1.32894 0.712878 -0.26331"/>
+        <inertial pos="1.3718025 0.561113 -0.257594756" mass="4.5" fullinertia="0.0350129022 0.00800741757 0.0373120913 0.00828817756 -0.000312107105 0.00110509034"/>
+        <joint name="lca_pivot_FL" type="hinge" pos="1.57151 0.395378 -0.218859756" axis="0.974854019 -0.0868291029 0.205232425" range="-0.45 0.45"/>
+        <geom class="arm" fromto="1.57151 0.395378 -0.218859756 1.32894 0.712878 -0.263309756"/>
+        <geom class="arm" fromto="1.25782 0.423318 -0.284899756 1.32894 0.712878 -0.263309756"/>
       </body>
       <body name="strut_FL">
-        <inertial pos="1.2408 0.61458 0.16849" mass="4" fullinertia="0.0272886 0.0272886 0.00319229 -0.000696144 0.00415441 0.00415441"/>
-        <joint name="strut_top_FL" type="ball" pos="1.21718 0.590958 0.30946" range="0 0.8"/>
-        <geom class="strut" fromto="1.21718 0.590958 0.30946 1.26442 0.638202 0.0275202"/>
+        <inertial pos="1.240802 0.61458 0.168490244" mass="4" fullinertia="0.0272885743 0.0272885743 0.00319228784 -0.000696143918 0.00415440725 0.00415440725"/>
+        <joint name="strut_top_FL" type="ball" pos="1.21718 0.590958 0.309460244" range="0 0.8"/>
+        <geom class="strut" fromto="1.21718 0.590958 0.309460244 1.264424 0.638202 0.0275202439"/>
         <body name="upright_FL">
-          <inertial pos="1.301 0.7 -0.15917" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
-          <joint name="strut_slide_FL" type="slide" axis="0.163052 0.163052 -0.973051" range="-0.13 0.13"/>
-          <site name="SPINDLE_FL" pos="1.301 0.8 -0.15917"/>
-          <site name="LCA_U_FL" pos="1.32894 0.712878 -0.26331"/>
-          <site name="SPRING_U_FL" pos="1.29592 0.669698 -0.16044"/>
-          <site name="SHOCK_U_FL" pos="1.29592 0.669698 -0.16044"/>
-          <site name="TIEROD_U_FL" pos="1.101 0.624742 -0.16044"/>
-          <geom class="upright" fromto="1.32894 0.712878 -0.26331 1.29592 0.669698 -0.16044"/>
-          <geom class="damper" fromto="1.29592 0.669698 -0.16044 1.26049 0.634265 0.0510152"/>
-          <geom class="upright" fromto="1.29592 0.669698 -0.16044 1.101 0.624742 -0.16044"/>
-          <geom class="upright" fromto="1.29592 0.669698 -0.16044 1.301 0.8 -0.15917"/>
-          <body name="wheel_FL" pos="1.301 0.8 -0.15917">
+          <inertial pos="1.301 0.7 -0.159169756" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
+          <joint name="strut_slide_FL" type="slide" axis="0.163051788 0.163051788 -0.97305099" range="-0.13 0.13"/>
+          <site name="SPINDLE_FL" pos="1.301 0.8 -0.159169756"/>
+          <site name="LCA_U_FL" pos="1.32894 0.712878 -0.263309756"/>
+          <site name="SPRING_U_FL" pos="1.29592 0.669698 -0.160439756"/>
+          <site name="SHOCK_U_FL" pos="1.29592 0.669698 -0.160439756"/>
+          <site name="TIEROD_U_FL" pos="1.101 0.624741759 -0.160439756"/>
+          <geom class="upright" fromto="1.32894 0.712878 -0.263309756 1.29592 0.669698 -0.160439756"/>
+          <geom class="damper" fromto="1.29592 0.669698 -0.160439756 1.260487 0.634265 0.0510152439"/>
+          <geom class="upright" fromto="1.29592 0.669698 -0.160439756 1.101 0.624741759 -0.160439756"/>
+          <geom class="upright" fromto="1.29592 0.669698 -0.160439756 1.301 0.8 -0.159169756"/>
+          <body name="wheel_FL" pos="1.301 0.8 -0.159169756">
             <inertial pos="0 0 0" mass="24" diaginertia="0.7 1.2 0.7"/>
             <joint name="spin_FL" type="hinge" axis="0 1 0" damping="0"/>
             <site name="wheel_centre_FL" pos="0 0 0"/>
@@ -112,28 +112,28 @@
       </body>
       <!-- FR: McPherson strut -->
       <body name="lca_FR">
-        <inertial pos="1.3718 -0.561113 -0.257595" mass="4.5" fullinertia="0.0350129 0.00800742 0.0373121 -0.00828818 -0.000312107 -0.00110509"/>
-        <joint name="lca_pivot_FR" type="hinge" pos="1.57151 -0.395378 -0.21886" axis="0.974854 0.0868291 0.205232" range="-0.45 0.45"/>
-        <geom class="arm" fromto="1.57151 -0.395378 -0.21886 1.32894 -0.712878 -0.26331"/>
-        <geom class="arm" fromto="1.25782 -0.423318 -0.2849 1.32894 -0.712878 -0.26331"/>
+        <inertial pos="1.3718025 -0.561113 -0.257594756" mass="4.5" fullinertia="0.0350129022 0.00800741757 0.0373120913 -0.00828817756 -0.000312107105 -0.00110509034"/>
+        <joint name="lca_pivot_FR" type="hinge" pos="1.57151 -0.395378 -0.218859756" axis="0.974854019 0.0868291029 0.205232425" range="-0.45 0.45"/>
+        <geom class="arm" fromto="1.57151 -0.395378 -0.218859756 1.32894 -0.712878 -0.263309756"/>
+        <geom class="arm" fromto="1.25782 -0.423318 -0.284899756 1.32894 -0.712878 -0.263309756"/>
       </body>
       <body name="strut_FR">
-        <inertial pos="1.2408 -0.61458 0.16849" mass="4" fullinertia="0.0272886 0.0272886 0.00319229 0.000696144 0.00415441 -0.00415441"/>
-        <joint name="strut_top_FR" type="ball" pos="1.21718 -0.590958 0.30946" range="0 0.8"/>
-        <geom class="strut" fromto="1.21718 -0.590958 0.30946 1.26442 -0.638202 0.0275202"/>
+        <inertial pos="1.240802 -0.61458 0.168490244" mass="4" fullinertia="0.0272885743 0.0272885743 0.00319228784 0.000696143918 0.00415440725 -0.00415440725"/>
+        <joint name="strut_top_FR" type="ball" pos="1.21718 -0.590958 0.309460244" range="0 0.8"/>
+        <geom class="strut" fromto="1.21718 -0.590958 0.309460244 1.264424 -0.638202 0.0275202439"/>
         <body name="upright_FR">
-          <inertial pos="1.301 -0.7 -0.15917" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
-          <joint name="strut_slide_FR" type="slide" axis="0.163052 -0.163052 -0.973051" range="-0.13 0.13"/>
-          <site name="SPINDLE_FR" pos="1.301 -0.8 -0.15917"/>
-          <site name="LCA_U_FR" pos="1.32894 -0.712878 -0.26331"/>
-          <site name="SPRING_U_FR" pos="1.29592 -0.669698 -0.16044"/>
-          <site name="SHOCK_U_FR" pos="1.29592 -0.669698 -0.16044"/>
-          <site name="TIEROD_U_FR" pos="1.101 -0.624742 -0.16044"/>
-          <geom class="upright" fromto="1.32894 -0.712878 -0.26331 1.29592 -0.669698 -0.16044"/>
-          <geom class="damper" fromto="1.29592 -0.669698 -0.16044 1.26049 -0.634265 0.0510152"/>
-          <geom class="upright" fromto="1.29592 -0.669698 -0.16044 1.101 -0.624742 -0.16044"/>
-          <geom class="upright" fromto="1.29592 -0.669698 -0.16044 1.301 -0.8 -0.15917"/>
-          <body name="wheel_FR" pos="1.301 -0.8 -0.15917">
+          <inertial pos="1.301 -0.7 -0.159169756" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
+          <joint name="strut_slide_FR" type="slide" axis="0.163051788 -0.163051788 -0.97305099" range="-0.13 0.13"/>
+          <site name="SPINDLE_FR" pos="1.301 -0.8 -0.159169756"/>
+          <site name="LCA_U_FR" pos="1.32894 -0.712878 -0.263309756"/>
+          <site name="SPRING_U_FR" pos="1.29592 -0.669698 -0.160439756"/>
+          <site name="SHOCK_U_FR" pos="1.29592 -0.669698 -0.160439756"/>
+          <site name="TIEROD_U_FR" pos="1.101 -0.624741759 -0.160439756"/>
+          <geom class="upright" fromto="1.32894 -0.712878 -0.263309756 1.29592 -0.669698 -0.160439756"/>
+          <geom class="damper" fromto="1.29592 -0.669698 -0.160439756 1.260487 -0.634265 0.0510152439"/>
+          <geom class="upright" fromto="1.29592 -0.669698 -0.160439756 1.101 -0.624741759 -0.160439756"/>
+          <geom class="upright" fromto="1.29592 -0.669698 -0.160439756 1.301 -0.8 -0.159169756"/>
+          <body name="wheel_FR" pos="1.301 -0.8 -0.159169756">
             <inertial pos="0 0 0" mass="24" diaginertia="0.7 1.2 0.7"/>
             <joint name="spin_FR" type="hinge" axis="0 1 0" damping="0"/>
             <site name="wheel_centre_FR" pos="0 0 0"/>
@@ -145,34 +145,34 @@
       </body>
       <!-- RL: double wishbone -->
       <body name="uca_RL">
-        <inertial pos="-1.43532 0.55362 -0.0679146" mass="3.5" fullinertia="0.0143176 0.00310158 0.0146123 0.00185286 -3.19458e-05 0.00019852"/>
-        <joint name="uca_pivot_RL" type="hinge" pos="-1.32314 0.5079 -0.0933146" axis="0.93323 0.259887 -0.248074" range="-0.45 0.45"/>
-        <geom class="arm" fromto="-1.32314 0.5079 -0.0933146 -1.45903 0.70094 -0.0704546"/>
-        <geom class="arm" fromto="-1.5238 0.45202 -0.0399746 -1.45903 0.70094 -0.0704546"/>
+        <inertial pos="-1.43532333 0.55362 -0.0679145639" mass="3.5" fullinertia="0.0143176029 0.00310158359 0.014612341 0.00185285658 -3.19458031e-05 0.000198520348"/>
+        <joint name="uca_pivot_RL" type="hinge" pos="-1.32314 0.5079 -0.0933145639" axis="0.933229996 0.259886834 -0.248073796" range="-0.45 0.45"/>
+        <geom class="arm" fromto="-1.32314 0.5079 -0.0933145639 -1.45903 0.70094 -0.0704545639"/>
+        <geom class="arm" fromto="-1.5238 0.45202 -0.0399745639 -1.45903 0.70094 -0.0704545639"/>
       </body>
       <body name="tierod_RL">
-        <inertial pos="-1.66095 0.478535 -0.189995" mass="1.2" fullinertia="0.0212306 0.000699891 0.0216705 -0.00325064 0.000177211 0.00114664"/>
-        <joint name="tierod_ball_RL" type="ball" pos="-1.6965 0.24851 -0.177455" range="0 0.8" damping="0.01"/>
-        <geom class="link" fromto="-1.6965 0.24851 -0.177455 -1.6254 0.70856 -0.202535"/>
+        <inertial pos="-1.66095 0.478535 -0.189994564" mass="1.2" fullinertia="0.0212306411 0.000699890749 0.021670512 -0.00325063716 0.000177211129 0.00114663825"/>
+        <joint name="tierod_ball_RL" type="ball" pos="-1.6965 0.24851 -0.177454564" range="0 0.8" damping="0.01"/>
+        <geom class="link" fromto="-1.6965 0.24851 -0.177454564 -1.6254 0.70856 -0.202534564"/>
       </body>
       <body name="lca_RL">
-        <inertial pos="-1.46369 0.48885 -0.266881" mass="8" fullinertia="0.0640929 0.0112957 0.0646606 0.00707541 -0.000582338 0.00442213"/>
-        <joint name="lca_pivot_RL" type="hinge" pos="-1.24948 0.46218 -0.235555" axis="0.929605 0.353014 0.105904" range="-0.45 0.45"/>
-        <site name="SHOCK_A_RL" pos="-1.55682 0.61458 -0.283815"/>
-        <site name="SPRING_A_RL" pos="-1.58476 0.51806 -0.332075"/>
-        <geom class="arm" fromto="-1.24948 0.46218 -0.235555 -1.49078 0.69459 -0.283815"/>
-        <geom class="arm" fromto="-1.6508 0.30978 -0.281275 -1.49078 0.69459 -0.283815"/>
+        <inertial pos="-1.46368667 0.48885 -0.266881231" mass="8" fullinertia="0.0640928598 0.0112957027 0.0646606397 0.00707541049 -0.000582338312 0.00442213155"/>
+        <joint name="lca_pivot_RL" type="hinge" pos="-1.24948 0.46218 -0.235554564" axis="0.929604782 0.353014474 0.105904342" range="-0.45 0.45"/>
+        <site name="SHOCK_A_RL" pos="-1.55682 0.61458 -0.283814564"/>
+        <site name="SPRING_A_RL" pos="-1.58476 0.51806 -0.332074564"/>
+        <geom class="arm" fromto="-1.24948 0.46218 -0.235554564 -1.49078 0.69459 -0.283814564"/>
+        <geom class="arm" fromto="-1.6508 0.30978 -0.281274564 -1.49078 0.69459 -0.283814564"/>
         <body name="upright_RL">
-          <inertial pos="-1.473 0.7 -0.156815" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
-          <joint name="lca_ball_RL" type="ball" pos="-1.49078 0.69459 -0.283815" range="0 0.8"/>
-          <site name="SPINDLE_RL" pos="-1.473 0.8 -0.156815"/>
-          <site name="UCA_U_RL" pos="-1.45903 0.70094 -0.0704546"/>
-          <site name="LCA_U_RL" pos="-1.49078 0.69459 -0.283815"/>
-          <site name="TIEROD_U_RL" pos="-1.6254 0.70856 -0.202535"/>
-          <geom class="upright" fromto="-1.49078 0.69459 -0.283815 -1.45903 0.70094 -0.0704546"/>
-          <geom class="upright" fromto="-1.49078 0.69459 -0.283815 -1.6254 0.70856 -0.202535"/>
-          <geom class="upright" fromto="-1.47491 0.697765 -0.177135 -1.473 0.8 -0.156815"/>
-          <body name="wheel_RL" pos="-1.473 0.8 -0.156815">
+          <inertial pos="-1.473 0.7 -0.156814564" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
+          <joint name="lca_ball_RL" type="ball" pos="-1.49078 0.69459 -0.283814564" range="0 0.8"/>
+          <site name="SPINDLE_RL" pos="-1.473 0.8 -0.156814564"/>
+          <site name="UCA_U_RL" pos="-1.45903 0.70094 -0.0704545639"/>
+          <site name="LCA_U_RL" pos="-1.49078 0.69459 -0.283814564"/>
+          <site name="TIEROD_U_RL" pos="-1.6254 0.70856 -0.202534564"/>
+          <geom class="upright" fromto="-1.49078 0.69459 -0.283814564 -1.45903 0.70094 -0.0704545639"/>
+          <geom class="upright" fromto="-1.49078 0.69459 -0.283814564 -1.6254 0.70856 -0.202534564"/>
+          <geom class="upright" fromto="-1.474905 0.697765 -0.177134564 -1.473 0.8 -0.156814564"/>
+          <body name="wheel_RL" pos="-1.473 0.8 -0.156814564">
             <inertial pos="0 0 0" mass="24" diaginertia="0.7 1.2 0.7"/>
             <joint name="spin_RL" type="hinge" axis="0 1 0" damping="0"/>
             <site name="wheel_centre_RL" pos="0 0 0"/>
@@ -184,34 +184,34 @@
       </body>
       <!-- RR: double wishbone -->
       <body name="uca_RR">
-        <inertial pos="-1.43532 -0.55362 -0.0679146" mass="3.5" fullinertia="0.0143176 0.00310158 0.0146123 -0.00185286 -3.19458e-05 -0.00019852"/>
-        <joint name="uca_pivot_RR" type="hinge" pos="-1.32314 -0.5079 -0.0933146" axis="0.93323 -0.259887 -0.248074" range="-0.45 0.45"/>
-        <geom class="arm" fromto="-1.32314 -0.5079 -0.0933146 -1.45903 -0.70094 -0.0704546"/>
-        <geom class="arm" fromto="-1.5238 -0.45202 -0.0399746 -1.45903 -0.70094 -0.0704546"/>
+        <inertial pos="-1.43532333 -0.55362 -0.0679145639" mass="3.5" fullinertia="0.0143176029 0.00310158359 0.014612341 -0.00185285658 -3.19458031e-05 -0.000198520348"/>
+        <joint name="uca_pivot_RR" type="hinge" pos="-1.32314 -0.5079 -0.0933145639" axis="0.933229996 -0.259886834 -0.248073796" range="-0.45 0.45"/>
+        <geom class="arm" fromto="-1.32314 -0.5079 -0.0933145639 -1.45903 -0.70094 -0.0704545639"/>
+        <geom class="arm" fromto="-1.5238 -0.45202 -0.0399745639 -1.45903 -0.70094 -0.0704545639"/>
       </body>
       <body name="tierod_RR">
-        <inertial pos="-1.66095 -0.478535 -0.189995" mass="1.2" fullinertia="0.0212306 0.000699891 0.0216705 0.00325064 0.000177211 -0.00114664"/>
-        <joint name="tierod_ball_RR" type="ball" pos="-1.6965 -0.24851 -0.177455" range="0 0.8" damping="0.01"/>
-        <geom class="link" fromto="-1.6965 -0.24851 -0.177455 -1.6254 -0.70856 -0.202535"/>
+        <inertial pos="-1.66095 -0.478535 -0.189994564" mass="1.2" fullinertia="0.0212306411 0.000699890749 0.021670512 0.00325063716 0.000177211129 -0.00114663825"/>
+        <joint name="tierod_ball_RR" type="ball" pos="-1.6965 -0.24851 -0.177454564" range="0 0.8" damping="0.01"/>
+        <geom class="link" fromto="-1.6965 -0.24851 -0.177454564 -1.6254 -0.70856 -0.202534564"/>
       </body>
       <body name="lca_RR">
-        <inertial pos="-1.46369 -0.48885 -0.266881" mass="8" fullinertia="0.0640929 0.0112957 0.0646606 -0.00707541 -0.000582338 -0.00442213"/>
-        <joint name="lca_pivot_RR" type="hinge" pos="-1.24948 -0.46218 -0.235555" axis="0.929605 -0.353014 0.105904" range="-0.45 0.45"/>
-        <site name="SHOCK_A_RR" pos="-1.55682 -0.61458 -0.283815"/>
-        <site name="SPRING_A_RR" pos="-1.58476 -0.51806 -0.332075"/>
-        <geom class="arm" fromto="-1.24948 -0.46218 -0.235555 -1.49078 -0.69459 -0.283815"/>
-        <geom class="arm" fromto="-1.6508 -0.30978 -0.281275 -1.49078 -0.69459 -0.283815"/>
+        <inertial pos="-1.46368667 -0.48885 -0.266881231" mass="8" fullinertia="0.0640928598 0.0112957027 0.0646606397 -0.00707541049 -0.000582338312 -0.00442213155"/>
+        <joint name="lca_pivot_RR" type="hinge" pos="-1.24948 -0.46218 -0.235554564" axis="0.929604782 -0.353014474 0.105904342" range="-0.45 0.45"/>
+        <site name="SHOCK_A_RR" pos="-1.55682 -0.61458 -0.283814564"/>
+        <site name="SPRING_A_RR" pos="-1.58476 -0.51806 -0.332074564"/>
+        <geom class="arm" fromto="-1.24948 -0.46218 -0.235554564 -1.49078 -0.69459 -0.283814564"/>
+        <geom class="arm" fromto="-1.6508 -0.30978 -0.281274564 -1.49078 -0.69459 -0.283814564"/>
         <body name="upright_RR">
-          <inertial pos="-1.473 -0.7 -0.156815" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
-          <joint name="lca_ball_RR" type="ball" pos="-1.49078 -0.69459 -0.283815" range="0 0.8"/>
-          <site name="SPINDLE_RR" pos="-1.473 -0.8 -0.156815"/>
-          <site name="UCA_U_RR" pos="-1.45903 -0.70094 -0.0704546"/>
-          <site name="LCA_U_RR" pos="-1.49078 -0.69459 -0.283815"/>
-          <site name="TIEROD_U_RR" pos="-1.6254 -0.70856 -0.202535"/>
-          <geom class="upright" fromto="-1.49078 -0.69459 -0.283815 -1.45903 -0.70094 -0.0704546"/>
-          <geom class="upright" fromto="-1.49078 -0.69459 -0.283815 -1.6254 -0.70856 -0.202535"/>
-          <geom class="upright" fromto="-1.47491 -0.697765 -0.177135 -1.473 -0.8 -0.156815"/>
-          <body name="wheel_RR" pos="-1.473 -0.8 -0.156815">
+          <inertial pos="-1.473 -0.7 -0.156814564" mass="15" fullinertia="0.0864 0.0864 0.0864 0 0 0"/>
+          <joint name="lca_ball_RR" type="ball" pos="-1.49078 -0.69459 -0.283814564" range="0 0.8"/>
+          <site name="SPINDLE_RR" pos="-1.473 -0.8 -0.156814564"/>
+          <site name="UCA_U_RR" pos="-1.45903 -0.70094 -0.0704545639"/>
+          <site name="LCA_U_RR" pos="-1.49078 -0.69459 -0.283814564"/>
+          <site name="TIEROD_U_RR" pos="-1.6254 -0.70856 -0.202534564"/>
+          <geom class="upright" fromto="-1.49078 -0.69459 -0.283814564 -1.45903 -0.70094 -0.0704545639"/>
+          <geom class="upright" fromto="-1.49078 -0.69459 -0.283814564 -1.6254 -0.70856 -0.202534564"/>
+          <geom class="upright" fromto="-1.474905 -0.697765 -0.177134564 -1.473 -0.8 -0.156814564"/>
+          <body name="wheel_RR" pos="-1.473 -0.8 -0.156814564">
             <inertial pos="0 0 0" mass="24" diaginertia="0.7 1.2 0.7"/>
             <joint name="spin_RR" type="hinge" axis="0 1 0" damping="0"/>
             <site name="wheel_centre_RR" pos="0 0 0"/>
@@ -224,40 +224,40 @@
     </body>
   </worldbody>
   <tendon>
-    <spatial name="spring_FL" stiffness="11836.9" springlength="0.8812954" rgba="0.9 0.5 0.1 1">
+    <spatial name="spring_FL" stiffness="11720.9" springlength="0.8852359" rgba="0.9 0.5 0.1 1">
       <site site="SPRING_C_FL"/><site site="SPRING_U_FL"/>
     </spatial>
     <spatial name="damper_FL" damping="4655.97" width="0.012" rgba="0.2 0.2 0.9 1">
       <site site="SHOCK_C_FL"/><site site="SHOCK_U_FL"/>
     </spatial>
-    <spatial name="spring_FR" stiffness="11836.9" springlength="0.8812954" rgba="0.9 0.5 0.1 1">
+    <spatial name="spring_FR" stiffness="11720.9" springlength="0.8852359" rgba="0.9 0.5 0.1 1">
       <site site="SPRING_C_FR"/><site site="SPRING_U_FR"/>
     </spatial>
     <spatial name="damper_FR" damping="4655.97" width="0.012" rgba="0.2 0.2 0.9 1">
       <site site="SHOCK_C_FR"/><site site="SHOCK_U_FR"/>
     </spatial>
-    <spatial name="spring_RL" stiffness="93799.1" springlength="0.3504737" rgba="0.9 0.5 0.1 1">
+    <spatial name="spring_RL" stiffness="78338.5" springlength="0.365297" rgba="0.9 0.5 0.1 1">
       <site site="SPRING_C_RL"/><site site="SPRING_A_RL"/>
     </spatial>
-    <spatial name="damper_RL" damping="4885.34" width="0.012" rgba="0.2 0.2 0.9 1">
+    <spatial name="damper_RL" damping="4885.35" width="0.012" rgba="0.2 0.2 0.9 1">
       <site site="SHOCK_C_RL"/><site site="SHOCK_A_RL"/>
     </spatial>
-    <spatial name="spring_RR" stiffness="93799.1" springlength="0.3504737" rgba="0.9 0.5 0.1 1">
+    <spatial name="spring_RR" stiffness="78338.5" springlength="0.365297" rgba="0.9 0.5 0.1 1">
       <site site="SPRING_C_RR"/><site site="SPRING_A_RR"/>
     </spatial>
-    <spatial name="damper_RR" damping="4885.34" width="0.012" rgba="0.2 0.2 0.9 1">
+    <spatial name="damper_RR" damping="4885.35" width="0.012" rgba="0.2 0.2 0.9 1">
       <site site="SHOCK_C_RR"/><site site="SHOCK_A_RR"/>
     </spatial>
   </tendon>
   <equality>
-    <connect name="lca_U_FL" body1="upright_FL" body2="lca_FL" anchor="1.32894 0.712878 -0.26331"/>
-    <connect name="tierod_U_FL" body1="upright_FL" body2="tierod_FL" anchor="1.101 0.624742 -0.16044"/>
-    <connect name="lca_U_FR" body1="upright_FR" body2="lca_FR" anchor="1.32894 -0.712878 -0.26331"/>
-    <connect name="tierod_U_FR" body1="upright_FR" body2="tierod_FR" anchor="1.101 -0.624742 -0.16044"/>
-    <connect name="uca_U_RL" body1="upright_RL" body2="uca_RL" anchor="-1.45903 0.70094 -0.0704546"/>
-    <connect name="tierod_U_RL" body1="upright_RL" body2="tierod_RL" anchor="-1.6254 0.70856 -0.202535"/>
-    <connect name="uca_U_RR" body1="upright_RR" body2="uca_RR" anchor="-1.45903 -0.70094 -0.0704546"/>
-    <connect name="tierod_U_RR" body1="upright_RR" body2="tierod_RR" anchor="-1.6254 -0.70856 -0.202535"/>
+    <connect name="lca_U_FL" body1="upright_FL" body2="lca_FL" anchor="1.32894 0.712878 -0.263309756"/>
+    <connect name="tierod_U_FL" body1="upright_FL" body2="tierod_FL" anchor="1.101 0.624741759 -0.160439756"/>
+    <connect name="lca_U_FR" body1="upright_FR" body2="lca_FR" anchor="1.32894 -0.712878 -0.263309756"/>
+    <connect name="tierod_U_FR" body1="upright_FR" body2="tierod_FR" anchor="1.101 -0.624741759 -0.160439756"/>
+    <connect name="uca_U_RL" body1="upright_RL" body2="uca_RL" anchor="-1.45903 0.70094 -0.0704545639"/>
+    <connect name="tierod_U_RL" body1="upright_RL" body2="tierod_RL" anchor="-1.6254 0.70856 -0.202534564"/>
+    <connect name="uca_U_RR" body1="upright_RR" body2="uca_RR" anchor="-1.45903 -0.70094 -0.0704545639"/>
+    <connect name="tierod_U_RR" body1="upright_RR" body2="tierod_RR" anchor="-1.6254 -0.70856 -0.202534564"/>
     <joint name="rack_hold" joint1="rack_F_slide" polycoef="0 0 0 0 0"/>
   </equality>
 </mujoco>

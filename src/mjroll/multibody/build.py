@@ -44,7 +44,7 @@ from mjroll.multibody.linkage import STRUT_CM_FRACTION, CornerLinkage
 TIMESTEP_S = 0.001
 INTEGRATOR = "implicitfast"
 EQ_SOLREF = (0.004, 1.0)
-EQ_SOLIMP = (0.95, 0.99, 0.001, 0.5, 2.0)
+EQ_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
 # Joint ranges: bump stops of the linkage [rad or m]. Wider than any travel the tyre loads
 # of a driving cycle can produce (+-80 mm is analysed), narrow enough that no arm can swing
@@ -56,7 +56,7 @@ RACK_RANGE_M = 0.08
 
 
 def _f(v) -> str:
-    return " ".join(f"{float(x):.6g}" if abs(float(x)) >= 1e-12 else "0" for x in np.ravel(v))
+    return " ".join(f"{float(x):.9g}" if abs(float(x)) >= 1e-12 else "0" for x in np.ravel(v))
 
 
 def rod_inertia(m: float, a, b, radius: float = 0.02) -> np.ndarray:
@@ -399,6 +399,7 @@ def main() -> None:
     from mjroll.output import write_text
 
     write_text(path, text)
+    path.chmod(0o644)
     print(f"wrote {path}")
 
 

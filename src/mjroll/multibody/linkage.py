@@ -82,8 +82,6 @@ class CornerLinkage:
         p = self.p
         self.c0 = p["SPINDLE"].copy()
         self.axis0 = shim_rotation(corner, toe_rad, camber_rad) @ np.array([0.0, 1.0, 0.0])
-        # Contact-patch point fixed to the upright (below the wheel centre at ride height).
-        self.cp0 = self.c0 - np.array([0.0, 0.0, hp.ride_height_wheel_centre_m(corner)])
         self.d_lca = (
             np.linalg.norm(p["LCA_U"] - p["LCA_F"]),
             np.linalg.norm(p["LCA_U"] - p["LCA_B"]),
@@ -159,7 +157,10 @@ class CornerLinkage:
         c = self.c0 + x[:3]
         out = {"toe_rad": toe, "camber_rad": camber,
                "wc_x": c[0], "wc_y": c[1], "wc_z": c[2],
-               "cp_z": self._move(x, self.cp0)[2]}
+               # The contact point is the wheel's lowest point, which a wheel free to spin
+               # keeps under its centre: at zero camber its vertical virtual displacement is
+               # the centre's (a point fixed to the upright would not be).
+               "cp_z": c[2]}
         lu = self._move(x, p["LCA_U"])
         tu = self._move(x, p["TIEROD_U"])
         cm = {

@@ -1,0 +1,213 @@
+"""Kinematic analysis of the MuJoCo SUV: parallel wheel travel with the body fixed.
+
+Each pose is the exact solution of the model's own constraint equations (MuJoCo's
+equality-constraint residuals and Jacobians, ``efc_pos`` and ``efc_J``, plus one row per
+wheel demanding the wheel-centre height), found by Gauss-Newton with minimum-norm steps
+(``mj_integratePos``), not by simulating: no constraint softness, no dynamics.
+
+At each pose the vertical tyre force that holds the wheel there follows from the static
+balance of generalised forces, with the springs' ``qfrc_passive`` and gravity's
+``qfrc_bias`` (velocities zero) computed by MuJoCo:
+``J_eq^T lambda + sum_c J_cp,c^T F_c e_z = qfrc_bias - qfrc_passive``, solved for the
+constraint forces ``lambda`` and the four wheel forces ``F_c``; its slope over the travel
+is the wheel rate (force over deflection at the contact point).
+
+Quantities per corner (vehicle conventions, chassis frame): toe-in and camber [rad], wheel
+centre x/y/z [m], contact point [m], half-track change (contact point, + outwards) [m],
+spring and damper lengths [m], motion ratios ``-dL/dz``, wheel force and wheel rate.
+At ride height, from the hardpoints: caster (+ when the steering axis' top is rearward),
+kingpin inclination (+ when its top is inboard), mechanical trail and scrub radius.
+"""
+
+from __future__ import annotations
+
+import math
+
+import mujoco
+import numpy as np
+
+from mjroll.errors import InputError
+from mjroll.multibody import hardpoints as hp
+from mjroll.multibody.contact import flat_road_contact
+from mjroll.multibody.model import (
+    Alignment,
+    ModelInfo,
+    load_model,
+    measure_toe_camber,
+)
+
+MAX_TRAVEL_M = 0.12  # the joint ranges (bump stops) allow a little more
+
+
+def _equality_rows(model, data) -> tuple[np.ndarray, np.ndarray]:
+    """(J, r): the equality-constraint Jacobian rows and residuals of the current pose."""
+    rows = np.flatnonzero(data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
+    if mujoco.mj_isSparse(model):
+        jac = np.zeros((data.nefc, model.nv))
+        mujoco.mju_sparse2dense(jac, data.efc_J, data.efc_J_rownnz, data.efc_J_rowadr,
+                                data.efc_J_colind)
+    else:
+        jac = np.asarray(data.efc_J).reshape(data.nefc, model.nv)
+    return jac[rows].copy(), np.asarray(data.efc_pos)[rows].copy()
+
+
+class TravelSolver:
+    """Poses of the fixed-body model at prescribed wheel-centre heights.
+
+    Parameters: ``alignment`` (static toe/camber, :class:`Alignment`), or an already
+    loaded fixed-body ``(model, info)``.
+    """
+
+    def __init__(self, alignment: Alignment | None = None, model=None, info=None):
+        if model is None:
+            model, info = load_model(alignment, fixed_body=True)
+        if not info.fixed_body:
+            raise ValueError("TravelSolver needs the fixed-body model (fixed_body=True)")
+        self.model, self.info = model, info
+        self.data = mujoco.MjData(model)
+        mujoco.mj_forward(model, self.data)
+        self.z0 = {c: float(self.data.site_xpos[info.spindle_site[c]][2]) for c in hp.CORNERS}
+        self.origin_z = float(self.data.xpos[info.chassis_body][2])
+        self._jac = np.zeros((3, model.nv))
+
+    def solve(self, dz_m: dict[str, float], tol: float = 1e-12, max_iter: int = 40) -> None:
+        """Move ``data`` to the pose with each wheel centre ``dz_m[corner]`` above its ride
+        height (continuation from the current pose)."""
+        m, d, info = self.model, self.data, self.info
+        for _ in range(max_iter):
+            mujoco.mj_forward(m, d)
+            jeq, req = _equality_rows(m, d)
+            jz, rz = [], []
+            for c, dz in dz_m.items():
+                sid = info.spindle_site[c]
+                mujoco.mj_jacSite(m, d, self._jac, None, sid)
+                jz.append(self._jac[2].copy())
+                rz.append(d.site_xpos[sid][2] - (self.z0[c] + dz))
+            jac = np.vstack([jeq, np.array(jz)])
+            res = np.concatenate([req, rz])
+            if np.max(np.abs(res)) < tol:
+                return
+            dq = -np.linalg.lstsq(jac, res, rcond=None)[0]
+            mujoco.mj_integratePos(m, d.qpos, dq, 1.0)
+        raise RuntimeError(f"wheel-travel pose did not converge (residual {np.max(np.abs(res)):.2e})")
+
+    def contact(self, corner: str):
+        """Flat-road contact geometry of a wheel in the current pose (world frame)."""
+        d, info = self.data, self.info
+        c = d.site_xpos[info.wheel_centre_site[corner]]
+        a = d.xmat[info.wheel_body[corner]]
+        return flat_road_contact(c[0], c[1], c[2], a[1], a[4], a[7],
+                                 road_z_m=self.origin_z - hp.CG_HEIGHT_M)
+
+    def wheel_forces(self) -> dict[str, float]:
+        """Vertical tyre force [N] per corner holding the current pose in static balance."""
+        m, d, info = self.model, self.data, self.info
+        d.qvel[:] = 0.0
+        mujoco.mj_forward(m, d)
+        jeq, _ = _equality_rows(m, d)
+        cols = [jeq.T]
+        for c in hp.CORNERS:
+            g = self.contact(c)
+            mujoco.mj_jac(m, d, self._jac, None, np.array([g.px, g.py, g.pz]),
+                          info.wheel_body[c])
+            cols.append(self._jac[2][:, None].copy())
+        a = np.hstack(cols)
+        b = d.qfrc_bias - d.qfrc_passive
+        x, *_ = np.linalg.lstsq(a, b, rcond=None)
+        resid = float(np.max(np.abs(a @ x - b)))
+        if resid > 1e-6 * max(1.0, float(np.max(np.abs(b)))):
+            raise RuntimeError(f"static balance not solvable (residual {resid:.3g} N)")
+        return {c: float(x[jeq.shape[0] + i]) for i, c in enumerate(hp.CORNERS)}
+
+    def corner_state(self, corner: str) -> dict[str, float]:
+        d, info = self.data, self.info
+        toe, camber = measure_toe_camber(d, info, corner)
+        c = d.site_xpos[info.wheel_centre_site[corner]]
+        g = self.contact(corner)
+        return {
+            "toe_rad": toe, "camber_rad": camber,
+            "wc_x_m": float(c[0]), "wc_y_m": float(c[1]), "wc_z_m": float(c[2] - self.origin_z),
+            "cp_x_m": g.px, "cp_y_m": g.py,
+            "spring_length_m": float(d.ten_length[info.spring_tendon[corner]]),
+            "damper_length_m": float(d.ten_length[info.damper_tendon[corner]]),
+        }
+
+
+def steering_axis(corner: str) -> tuple[np.ndarray, np.ndarray]:
+    """(bottom, top) points of the steering (kingpin) axis at ride height: lower ball
+    joint to strut top mount (McPherson) or to the upper ball joint (double wishbone)."""
+    p = hp.corner_hardpoints(corner)
+    top = p["SPRING_C"] if hp.axle_of(corner) == "front" else p["UCA_U"]
+    return p["LCA_U"], top
+
+
+def ride_height_geometry(corner: str, contact_x_m: float, contact_y_m: float) -> dict:
+    """Caster, kingpin inclination [rad], mechanical trail and scrub radius [m] at ride
+    height (the contact point given in the chassis frame)."""
+    s = hp.side_sign(corner)
+    bot, top = steering_axis(corner)
+    d = top - bot
+    caster = math.atan2(-d[0], d[2])
+    kpi = math.atan2(-s * d[1], d[2])
+    road_z = -hp.CG_HEIGHT_M
+    t = (road_z - bot[2]) / d[2]
+    ground = bot + t * d
+    return {"caster_rad": caster, "kingpin_rad": kpi,
+            "trail_m": float(ground[0] - contact_x_m),
+            "scrub_radius_m": float(s * (contact_y_m - ground[1]))}
+
+
+def parallel_travel(alignment: Alignment | None = None, travel_m: float = 0.08,
+                    step_m: float = 0.002) -> dict:
+    """Parallel wheel travel of both axles over ``-travel_m .. +travel_m`` (body fixed).
+
+    Returns ``{"travel_m": array, "corners": {corner: {quantity: array}}, "ride": {corner:
+    {name: float}}}`` with the quantities of the module docstring, ``*_rad`` angles,
+    ``half_track_change_m``, ``wc_x_shift_m``, ``motion_ratio``, ``damper_motion_ratio``,
+    ``wheel_force_N``, ``wheel_rate_Npm``; ``ride`` holds the ride-height values and the
+    bump steer and camber gain (slopes at ride height, rad/m).
+    """
+    if not (0.0 < travel_m <= MAX_TRAVEL_M):
+        raise InputError(f"{travel_m * 1e3:g} mm is outside 0..{MAX_TRAVEL_M * 1e3:g} mm",
+                         source="travel")
+    n = max(2, int(round(travel_m / step_m)))
+    zs = np.linspace(-travel_m, travel_m, 2 * n + 1)
+    solver = TravelSolver(alignment)
+    rows: dict[int, dict] = {}
+    start = solver.data.qpos.copy()
+    for order in (range(n, 2 * n + 1), range(n, -1, -1)):  # ride height up, then down
+        solver.data.qpos[:] = start
+        for i in order:
+            solver.solve({c: zs[i] for c in hp.CORNERS})
+            st = {c: solver.corner_state(c) for c in hp.CORNERS}
+            f = solver.wheel_forces()
+            for c in hp.CORNERS:
+                st[c]["wheel_force_N"] = f[c]
+            rows[i] = st
+    corners = {}
+    for c in hp.CORNERS:
+        s = hp.side_sign(c)
+        q = {k: np.array([rows[i][c][k] for i in range(2 * n + 1)]) for k in rows[n][c]}
+        q["half_track_change_m"] = s * (q["cp_y_m"] - q["cp_y_m"][n])
+        q["wc_x_shift_m"] = q["wc_x_m"] - q["wc_x_m"][n]
+        q["motion_ratio"] = -np.gradient(q["spring_length_m"], zs)
+        q["damper_motion_ratio"] = -np.gradient(q["damper_length_m"], zs)
+        q["wheel_rate_Npm"] = np.gradient(q["wheel_force_N"], zs)
+        corners[c] = q
+    ride = {}
+    for c in hp.CORNERS:
+        q = corners[c]
+        h = zs[n + 1] - zs[n]
+        r = {
+            "toe_rad": float(q["toe_rad"][n]), "camber_rad": float(q["camber_rad"][n]),
+            "bump_steer_rad_per_m": float((q["toe_rad"][n + 1] - q["toe_rad"][n - 1]) / (2 * h)),
+            "camber_gain_rad_per_m": float(
+                (q["camber_rad"][n + 1] - q["camber_rad"][n - 1]) / (2 * h)),
+            "motion_ratio": float(q["motion_ratio"][n]),
+            "damper_motion_ratio": float(q["damper_motion_ratio"][n]),
+            "wheel_rate_Npm": float(q["wheel_rate_Npm"][n]),
+            "wheel_force_N": float(q["wheel_force_N"][n]),
+        }
+        r.update(ride_height_geometry(c, q["cp_x_m"][n], q["cp_y_m"][n]))
+        ride[c] = r
+    return {"travel_m": zs, "corners": corners, "ride": ride}
