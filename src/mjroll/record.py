@@ -172,6 +172,9 @@ class Frames:
         return out
 
 
+_GRID_SLACK_S = 1e-6
+
+
 class FrameSampler:
     """Sampling hook for the multibody simulation: fills :class:`Frames` at ``rate_hz``.
 
@@ -290,8 +293,11 @@ class FrameSampler:
         else:
             self._f[i] = tyre_force_N
         self._n = i + 1
-        # Next sample on the fixed grid k / rate; a late sample does not shift the grid.
-        self.next_time_s = (math.floor(t * self.rate_hz + 1e-9) + 1) * self.period_s
+        # Next sample on the fixed grid k / rate (a late sample does not shift the grid),
+        # a microsecond early so that a clock summed step by step (3 + 260 * 0.001 =
+        # 3.2599999...) still meets it.
+        k = math.floor(t * self.rate_hz + _GRID_SLACK_S * self.rate_hz)
+        self.next_time_s = (k + 1) * self.period_s - _GRID_SLACK_S
 
     def frames(self) -> Frames:
         n = self._n
