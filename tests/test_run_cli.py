@@ -62,3 +62,20 @@ def test_bad_cycle_file(tmp_path, capsys):
     assert rc == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and str(bad) in err[0]
+
+
+def test_bad_vehicle_file_names_the_key(tmp_path, capsys):
+    bad = tmp_path / "v.toml"
+    bad.write_text("[body]\nmass_kg = 1936\n")
+    out = tmp_path / "o"
+    rc = main(["run", "nedc", "--vehicle", str(bad), "--tyre-model", "constant", "--out", str(out)])
+    assert rc == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "key body.ixx_kgm2" in err[0] and str(bad) in err[0]
+    assert not out.exists()
+
+
+def test_default_out_dir():
+    from mjroll.cli.run_cmd import default_out_dir
+    assert str(default_out_dir("ftp75", "halfcar")) == "runs/ftp75_halfcar"
+    assert str(default_out_dir("/data/My Trace.csv", "halfcar")) == "runs/my_trace_halfcar"
