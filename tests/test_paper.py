@@ -13,14 +13,13 @@ from mjroll import paper
 
 def table(rows):
     """A results table with the columns the findings read; rows: (model, cycle, toe, camber,
-    loss_J, rel_diff, rr_change_front, front_share)."""
+    loss_J, rel_diff, rr_change, front_share)."""
     out = []
-    for model, cycle, toe, camber, loss, rel_diff, rr_front, share in rows:
+    for model, cycle, toe, camber, loss, rel_diff, rr_change, share in rows:
         out.append({
             "status": "ok", "model": model, "cycle": cycle, "toe_front_deg": toe,
             "camber_front_deg": camber, "rolling_loss_J": loss,
-            "rolling_loss_rel_diff": rel_diff, "rr_change_max_front_rel": rr_front,
-            "rr_change_max_rear_rel": rr_front / 2,
+            "rolling_loss_rel_diff": rel_diff, "rolling_resistance_change_max_rel": rr_change,
             "rolling_loss_by_wheel_FL_J": loss * share / 2,
             "rolling_loss_by_wheel_FR_J": loss * share / 2,
         })
@@ -66,7 +65,7 @@ def test_findings_fail_where_the_numbers_say_so():
     t = PAPERLIKE.copy()
     t.loc[t.cycle == "ftp75", "rolling_loss_rel_diff"] += 0.1   # FTP no longer smallest
     t[["rolling_loss_by_wheel_FL_J", "rolling_loss_by_wheel_FR_J"]] *= 0.8  # front < half
-    t[["rr_change_max_front_rel", "rr_change_max_rear_rel"]] = 0.03  # far from 12 %
+    t["rolling_resistance_change_max_rel"] = 0.03                # far from 12 %
     found = {f.key: f for f in paper.all_findings(t, ["m"], DYNAMICS, load_exponent=0.9)}
     assert found["max_difference"].verdicts["m"].holds is False  # now 14.5 % > 2 x 7 %
     assert found["dynamics"].verdicts["m"].holds is False

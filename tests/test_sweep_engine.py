@@ -11,6 +11,7 @@ from __future__ import annotations
 import json
 import math
 import types
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -62,7 +63,7 @@ def cycle_csv(tmp_path):
 def _builtin_vehicle_fingerprint(monkeypatch):
     # The stand-in model ignores the vehicle; keep these tests independent of mjroll.vehicle.
     monkeypatch.setattr(sweep, "vehicle_fingerprint",
-                        lambda v: "builtin" if v is None else sweep._sha256(open(v, "rb").read()))
+                        lambda v: "builtin" if v is None else sweep._sha256(Path(v).read_bytes()))
 
 
 def grid(cycle, toe=(0.0, 0.5), camber=(0.0, -1.0), **kw):

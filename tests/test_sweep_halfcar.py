@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
-import sys
 
 import pandas as pd
 import pytest
@@ -62,17 +60,6 @@ def test_constant_tyre_closed_form(short_cycle, tmp_path):
     for row in res.results.itertuples():
         assert row.rolling_loss_J == pytest.approx(expected, rel=1e-3)
         assert abs(row.rel_change_vs_reference) < 1e-3
-    # ... and the rolling resistance is proportional to the load, so its largest change
-    # against the conventional one is the largest relative axle-load change while moving
-    ts = run_cycle(short_cycle, "halfcar", tyre_model="constant").timeseries
-    moving = ts["speed_target_mps"] > 1.0
-    front0, rear0 = veh.static_axle_loads_N()
-    front = (ts["fz_FL_N"] + ts["fz_FR_N"])[moving] / front0 - 1.0
-    rear = (ts["fz_RL_N"] + ts["fz_RR_N"])[moving] / rear0 - 1.0
-    ref = res.results.iloc[0]
-    assert ref.rr_change_max_front_rel == pytest.approx(front.abs().max(), rel=1e-6)
-    assert ref.rr_change_max_rear_rel == pytest.approx(rear.abs().max(), rel=1e-6)
-    assert 0.01 < ref.rr_change_max_front_rel < 0.2  # 40 km/h in 10 s: ~1.1 m/s2
 
 
 def test_dask_local_cluster_matches_local_processes(short_cycle, tmp_path):

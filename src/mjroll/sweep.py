@@ -37,9 +37,10 @@ import multiprocessing
 import os
 import traceback
 import uuid
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
-from typing import Any, Callable, Iterable, Iterator, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -299,28 +300,6 @@ def loss_power_series(timeseries: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame({"time_s": edges[:-1], **out})
 
 
-def rr_change_vs_conventional(timeseries: pd.DataFrame, min_speed_mps: float = 1.0) -> dict:
-    """Largest instantaneous change of each axle's rolling resistance against the conventional.
-
-    ``max |F_r,axle(t) / F_r,axle,conv(t) - 1|`` over the samples where the car moves faster
-    than ``min_speed_mps`` (the ratio is meaningless at standstill): the paper's Figs. 9-12
-    quantity ("about 12 % maximum difference in rolling resistance due to load sensitivity").
-    Empty when the series lacks the conventional columns of :func:`mjroll.run.run_cycle`.
-    """
-    out = {}
-    if "rolling_resistance_conv_FL_N" not in timeseries:
-        return out
-    moving = timeseries["speed_target_mps"].to_numpy(dtype=float) > min_speed_mps
-    for axle, wheels in (("front", WHEELS[:2]), ("rear", WHEELS[2:])):
-        frr = sum(timeseries[f"rolling_resistance_{w}_N"].to_numpy(dtype=float) for w in wheels)
-        conv = sum(timeseries[f"rolling_resistance_conv_{w}_N"].to_numpy(dtype=float)
-                   for w in wheels)
-        ok = moving & (conv > 0)
-        out[f"rr_change_max_{axle}_rel"] = (float(np.max(np.abs(frr[ok] / conv[ok] - 1.0)))
-                                           if ok.any() else None)
-    return out
-
-
 def execute(spec: RunSpec, runner: str | Callable = "mjroll.sweep:run_spec") -> dict:
     """Execute one run and return its outcome as plain data; never raises for a failed run.
 
@@ -337,9 +316,6 @@ def execute(spec: RunSpec, runner: str | Callable = "mjroll.sweep:run_spec") -> 
             )
         result = _resolve(runner)(spec)
         summary = _jsonable(result.summary)
-        # derived in the worker, from the series the driver does not receive
-        for k, v in rr_change_vs_conventional(result.timeseries).items():
-            summary.setdefault(k, v)
         outcome = {
             "key": spec.key, "status": "ok", "summary": summary,
             "loss_power": loss_power_series(result.timeseries),

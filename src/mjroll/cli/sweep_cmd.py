@@ -8,7 +8,6 @@ import sys
 import time
 
 
-
 def _positive_int(text: str) -> int:
     try:
         value = int(text)
@@ -64,7 +63,7 @@ class ProgressBar:
 
     def __call__(self, done: int, total: int, failed: int) -> None:
         frac = done / total if total else 1.0
-        filled = int(round(frac * self.width))
+        filled = round(frac * self.width)
         elapsed = time.monotonic() - self.start
         eta = f", about {elapsed / done * (total - done):.0f} s left" if 0 < done < total else ""
         fail = f", {failed} failed" if failed else ""
