@@ -136,3 +136,23 @@ def test_run_must_start_standing():
     with pytest.raises(InputError):
         simulate_cycle(m, d, Trace([0, 5], [5, 5]), get_model("constant").fast(),
                        driver_params=_driver())
+
+
+def test_multibody_model_through_run_cycle():
+    """The registered model on the real MJCF SUV, a 40 s urban segment."""
+    from mjroll.cycles import Cycle, load_cycle
+    from mjroll.run import required_columns, run_cycle
+
+    ftp = load_cycle("ftp75")
+    keep = ftp.time_s <= 40.0
+    cyc = Cycle("ftp75-40s", ftp.time_s[keep], ftp.speed_mps[keep])
+    res = run_cycle(cyc, "multibody", tyre_model="constant",
+                    options={"settle_s": 0.5})
+    s = res.summary
+    assert s["speed_error_max_kmh"] <= 0.5 and s["speed_error_rms_kmh"] <= 0.1
+    assert s["energy_balance_residual_rel"] <= 0.005
+    assert 0.0 < s["loop_closure_max_m"] < 1e-3
+    assert s["timestep_s"] == 0.004
+    assert set(required_columns()) <= set(res.timeseries.columns)
+    # zero alignment, constant RRC: the loss is the conventional one to the distance driven
+    assert s["rolling_loss_rel_diff"] == pytest.approx(0.0, abs=5e-3)

@@ -37,6 +37,7 @@ from mjroll.vehicle import CORNERS, GRAVITY_MPS2, Alignment, Vehicle, load_vehic
 MODELS: dict[str, str] = {
     "conventional": "mjroll.run:simulate_conventional",
     "halfcar": "mjroll.halfcar:simulate",
+    "multibody": "mjroll.multibody.sim:simulate",
 }
 DEFAULT_MODEL = "halfcar"
 

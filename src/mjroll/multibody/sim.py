@@ -265,7 +265,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         drive_tq = tyres.drive_torque_Nm   # the tyre element applies it (reaction on the body)
         qfrc_damper = data.qfrc_damper
         qfrc_constraint = data.qfrc_constraint
-        rr_loss_J = 0.0
+        loss_by_wheel = [0.0] * n_w
         speeds = []
         targets = []
         wall0 = _time.perf_counter()
@@ -303,7 +303,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
             w_v -= tyres.p_vert_W * dt
             w_vd -= tyres.p_vdamp_W * dt
             ls = tyres.loss_W
-            rr_loss_J += (ls[0] + ls[1] + ls[2] + ls[3]) * dt if n_w == 4 else sum(ls) * dt
+            for i in range(n_w):
+                loss_by_wheel[i] += ls[i] * dt
             if step % out_every == 0:
                 gap = loop_closure_gap_m(model, data)
                 if gap > closure_max:
@@ -351,7 +352,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         "output_rate_hz": opt.output_rate_hz,
         "duration_s": sim_s,
         "distance_m": distance,
-        "rolling_loss_J": rr_loss_J,
+        "rolling_loss_J": sum(loss_by_wheel),
+        "rolling_loss_by_wheel_J": dict(zip(tyres.corners, loss_by_wheel)),
         "loop_closure_max_m": closure_max,
         "energy_balance_residual_rel": energy["residual_rel"],
         "wall_time_s": wall,
@@ -425,3 +427,84 @@ class _Recorder:
 
     def arrays(self):
         return {k: v[:self.n].copy() for k, v in self.cols.items()}
+
+
+# --------------------------------------------------------------------------------------------
+DEFAULT_TIMESTEP_S = 0.004  # see docs/multibody_sim.md: halving it changes the loss < 0.01 %
+
+
+def simulate(cycle, vehicle, tyre, alignment, options=None):
+    """Multibody run of ``cycle`` (the model function registered as ``"multibody"`` in
+    :data:`mjroll.run.MODELS`).
+
+    The MJCF SUV (``mjcf/suv.xml``, :func:`mjroll.multibody.model.load_model`) with the
+    static ``alignment``, the tyre ``tyre``'s fast path at every wheel and the driver of
+    :mod:`mjroll.driver` (driven axle, brake balance, wheel inertia and drag from
+    ``vehicle``). Options: ``rate_hz`` (output rate, default 10 Hz), ``progress``
+    (callback, fraction 0..1), ``timestep_s`` (default 4 ms), ``settle_s``,
+    ``loop_closure_bound_m``. Returns a :class:`mjroll.run.ModelResult`.
+    """
+    import pandas as pd
+
+    from mjroll.multibody import hardpoints as hp
+    from mjroll.multibody.model import Alignment as MbAlignment
+    from mjroll.multibody.model import load_model
+    from mjroll.run import ModelResult, wheel_columns
+
+    options = dict(options or {})
+    align = MbAlignment(toe_front_rad=alignment.toe_front_rad,
+                        camber_front_rad=alignment.camber_front_rad,
+                        toe_rear_rad=alignment.toe_rear_rad,
+                        camber_rear_rad=alignment.camber_rear_rad)
+    model, info = load_model(align)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    # the road lies one static loaded radius below the wheel centres of the design pose
+    j = info.spin_joint["FL"]
+    road_z = float(data.xanchor[j][2]) - hp.ride_height_wheel_centre_m("FL")
+
+    r0 = float(vehicle.tyre.unloaded_radius_m)
+    fz_static = vehicle.static_wheel_loads_N()
+    radius = r0 - fz_static["FL"] / hp.TYRE_VERTICAL_STIFFNESS_NPM
+    drag = 0.0
+    if vehicle.aero.enabled:
+        drag = 0.5 * vehicle.aero.air_density_kgpm3 * vehicle.aero.cda_m2
+    rrc = float(getattr(tyre, "rrc_iso", 0.009) or 0.009)
+    dp = DriverParams(mass_kg=vehicle.mass_kg, wheel_radius_m=radius,
+                      wheel_inertia_kgm2=vehicle.wheel_spin_inertia_kgm2, rrc=rrc,
+                      drag_coeff_Ns2pm2=drag, driven=vehicle.driven_axle,
+                      brake_front_share=vehicle.brake_front_share)
+    tp = TyreElementParams(unloaded_radius_m=r0,
+                           radial_stiffness_Npm=hp.TYRE_VERTICAL_STIFFNESS_NPM,
+                           radial_damping_Nspm=hp.TYRE_VERTICAL_DAMPING_NSPM)
+    so = SimOptions(timestep_s=float(options.get("timestep_s") or DEFAULT_TIMESTEP_S),
+                    output_rate_hz=float(options.get("rate_hz") or 10.0),
+                    settle_s=float(options.get("settle_s", 1.5)),
+                    loop_closure_bound_m=float(options.get("loop_closure_bound_m", 1e-3)),
+                    road_z_m=road_z, drag_coeff_Ns2pm2=drag)
+    run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
+                         options=so, progress=options.get("progress"))
+    s = run.series
+    t = s["time_s"]
+    v = s["speed_mps"]
+    accel = np.gradient(v, t) if t.size > 1 else np.zeros_like(v)
+    cols = {"time_s": t, "speed_target_mps": s["target_speed_mps"], "speed_mps": v,
+            "accel_mps2": accel, "pitch_rad": s["pitch_rad"], "heave_m": s["heave_m"],
+            "fz_front_N": s["fz_FL_N"] + s["fz_FR_N"], "fz_rear_N": s["fz_RL_N"] + s["fz_RR_N"],
+            "drive_torque_Nm": s["drive_torque_Nm"], "brake_torque_Nm": s["brake_torque_Nm"]}
+    for c in run.corners:
+        cols.update(wheel_columns(
+            c, fz_N=s[f"fz_{c}_N"], rolling_resistance_N=s[f"frr_{c}_N"],
+            loss_power_W=s[f"loss_{c}_W"], toe_deg=np.degrees(s[f"toe_{c}_rad"]),
+            camber_deg=np.degrees(s[f"camber_{c}_rad"]),
+            slip_angle_deg=np.degrees(s[f"slip_angle_{c}_rad"])))
+        cols[f"lateral_force_{c}_N"] = s[f"fy_{c}_N"]
+        cols[f"longitudinal_force_{c}_N"] = s[f"fx_{c}_N"]
+    summ = run.summary
+    extra = {k: summ[k] for k in ("timestep_s", "integrator", "solver", "loop_closure_max_m",
+                                  "energy_balance_residual_rel", "tracking_max_abs_kmh",
+                                  "tracking_rms_kmh", "real_time_factor")}
+    extra["sample_rate_hz"] = so.output_rate_hz
+    extra["energy_audit_J"] = {k: float(v) for k, v in run.energy.items()
+                               if k.endswith("_J")}
+    return ModelResult(pd.DataFrame(cols), dict(summ["rolling_loss_by_wheel_J"]), extra)
