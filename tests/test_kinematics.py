@@ -10,10 +10,11 @@ from mjroll.errors import InputError
 from mjroll.multibody import hardpoints as hp
 from mjroll.multibody.kinematics import parallel_travel
 from mjroll.multibody.linkage import CornerLinkage
-from mjroll.multibody.model import Alignment, load_model
+from mjroll.multibody.model import Alignment, corner_alignment, load_model
 from mjroll.multibody.contact import flat_road_contact
 
-ALIGN = Alignment.from_degrees(0.3, -1.0, 0.15, -1.5)
+ALIGN = Alignment.from_deg(toe_front_deg=0.3, camber_front_deg=-1.0, toe_rear_deg=0.15,
+                            camber_rear_deg=-1.5)
 
 
 @pytest.fixture(scope="module")
@@ -27,7 +28,7 @@ def test_mujoco_matches_independent_loop_closure(sweep):
     zs = sweep["travel_m"]
     worst_deg = 0.0
     for c in hp.CORNERS:
-        toe, camber = ALIGN.corner(c)
+        toe, camber = corner_alignment(ALIGN, c)
         ref = CornerLinkage(c, toe, camber)
         q = sweep["corners"][c]
         for i, z in enumerate(zs):
@@ -46,7 +47,7 @@ def test_mujoco_matches_independent_loop_closure(sweep):
 
 def test_static_alignment_holds_at_ride_height(sweep):
     for c in hp.CORNERS:
-        toe, camber = ALIGN.corner(c)
+        toe, camber = corner_alignment(ALIGN, c)
         r = sweep["ride"][c]
         assert abs(math.degrees(r["toe_rad"] - toe)) < 0.01
         assert abs(math.degrees(r["camber_rad"] - camber)) < 0.01

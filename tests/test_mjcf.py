@@ -97,7 +97,8 @@ def test_scene_loads():
 @pytest.mark.parametrize("deg", [(0.0, 0.0, 0.0, 0.0), (0.5, -1.0, 0.25, -2.0),
                                  (-0.3, 1.5, 0.1, 0.5)])
 def test_static_alignment_exact_at_ride_height(deg):
-    model, info = load_model(Alignment.from_degrees(*deg))
+    model, info = load_model(Alignment.from_deg(toe_front_deg=deg[0], camber_front_deg=deg[1],
+                                             toe_rear_deg=deg[2], camber_rear_deg=deg[3]))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     got = measure_alignment(data, info)
@@ -111,7 +112,7 @@ def test_static_alignment_exact_at_ride_height(deg):
 def test_toe_in_points_front_of_left_wheel_to_the_right():
     """Sign convention: toe-in on FL turns its heading towards -y; negative camber on FL
     tilts its top towards -y (inboard)."""
-    model, info = load_model(Alignment.from_degrees(toe_front_deg=1.0, camber_front_deg=-1.0))
+    model, info = load_model(Alignment.from_deg(toe_front_deg=1.0, camber_front_deg=-1.0))
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     rot = data.xmat[info.wheel_body["FL"]].reshape(3, 3)
@@ -126,7 +127,7 @@ def test_toe_in_points_front_of_left_wheel_to_the_right():
 
 def test_bad_alignment_and_bad_file(tmp_path):
     with pytest.raises(InputError, match="toe front"):
-        load_model(Alignment.from_degrees(toe_front_deg=45.0))
+        load_model(Alignment.from_deg(toe_front_deg=45.0))
     bad = tmp_path / "bad.xml"
     bad.write_text("<mujoco><worldbody><body name='x'>")
     with pytest.raises(InputError, match="bad.xml"):

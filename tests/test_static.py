@@ -14,14 +14,16 @@ from mjroll.multibody.contact import (
     vertical_tyre_force_N,
     wrench_at_com,
 )
-from mjroll.multibody.model import Alignment, load_model, loop_closure_error_m, measure_alignment
+from mjroll.multibody.model import (
+    Alignment,
+    corner_alignment,
+    load_model,
+    loop_closure_error_m,
+    measure_alignment,
+)
 
-ALIGN = Alignment.from_degrees(0.2, -1.0, 0.3, -1.5)
-
-
-def _quat_roll(deg):
-    h = math.radians(deg) / 2
-    return [math.cos(h), math.sin(h), 0.0, 0.0]
+ALIGN = Alignment.from_deg(toe_front_deg=0.2, camber_front_deg=-1.0, toe_rear_deg=0.3,
+                            camber_rear_deg=-1.5)
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +70,7 @@ def test_settles_at_design_ride_height_with_its_alignment(settled):
     quat = data.qpos[q + 3:q + 7]
     assert 2 * math.degrees(math.asin(min(1.0, np.linalg.norm(quat[1:])))) < 0.1
     for c, (toe, camber) in measure_alignment(data, info).items():
-        want_toe, want_camber = ALIGN.corner(c)
+        want_toe, want_camber = corner_alignment(ALIGN, c)
         assert abs(math.degrees(toe - want_toe)) < 0.02
         assert abs(math.degrees(camber - want_camber)) < 0.02
 

@@ -24,6 +24,7 @@ COMMANDS = [
     "mjroll.cli.run_cmd",
     "mjroll.cli.sweep_cmd",
     "mjroll.cli.paper_cmd",
+    "mjroll.cli.kinematics_cmd",
 ]
 
 

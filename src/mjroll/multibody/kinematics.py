@@ -211,3 +211,113 @@ def parallel_travel(alignment: Alignment | None = None, travel_m: float = 0.08,
         r.update(ride_height_geometry(c, q["cp_x_m"][n], q["cp_y_m"][n]))
         ride[c] = r
     return {"travel_m": zs, "corners": corners, "ride": ride}
+
+
+# --- report, CSV and figure (human units: degrees, millimetres) -------------------------------
+
+_CSV_QUANTITIES = (
+    ("toe_deg", "toe_rad", math.degrees(1.0)),
+    ("camber_deg", "camber_rad", math.degrees(1.0)),
+    ("half_track_change_mm", "half_track_change_m", 1e3),
+    ("wc_x_shift_mm", "wc_x_shift_m", 1e3),
+    ("spring_length_mm", "spring_length_m", 1e3),
+    ("damper_length_mm", "damper_length_m", 1e3),
+    ("motion_ratio", "motion_ratio", 1.0),
+    ("wheel_force_N", "wheel_force_N", 1.0),
+    ("wheel_rate_N_per_m", "wheel_rate_Npm", 1.0),
+)
+
+
+def kinematics_report(alignment: Alignment | None = None, travel_m: float = 0.08,
+                      step_m: float = 0.002) -> dict:
+    """:func:`parallel_travel` plus a JSON-ready summary in degrees and millimetres."""
+    res = parallel_travel(alignment, travel_m, step_m)
+    deg = math.degrees(1.0)
+    corners = {}
+    for c, r in res["ride"].items():
+        corners[c] = {
+            "toe_deg": r["toe_rad"] * deg, "camber_deg": r["camber_rad"] * deg,
+            "bump_steer_deg_per_mm": r["bump_steer_rad_per_m"] * deg / 1e3,
+            "camber_gain_deg_per_mm": r["camber_gain_rad_per_m"] * deg / 1e3,
+            "caster_deg": r["caster_rad"] * deg, "kingpin_deg": r["kingpin_rad"] * deg,
+            "trail_mm": r["trail_m"] * 1e3, "scrub_radius_mm": r["scrub_radius_m"] * 1e3,
+            "motion_ratio": r["motion_ratio"], "damper_motion_ratio": r["damper_motion_ratio"],
+            "wheel_rate_N_per_m": r["wheel_rate_Npm"], "wheel_force_N": r["wheel_force_N"],
+        }
+    al = alignment or Alignment()
+    res["summary"] = {
+        "travel_mm": travel_m * 1e3,
+        "static_alignment_deg": {
+            "toe_front": al.toe_front_rad * deg, "camber_front": al.camber_front_rad * deg,
+            "toe_rear": al.toe_rear_rad * deg, "camber_rear": al.camber_rear_rad * deg},
+        "conventions": "ISO 8855; toe-in positive; camber negative top inboard; caster "
+                       "positive top rearward; kingpin positive top inboard; travel positive "
+                       "in bump; half-track change positive outwards; slopes at ride height",
+        "corners": corners,
+    }
+    return res
+
+
+def kinematics_frame(report: dict):
+    """The curves as a pandas DataFrame: ``travel_mm`` and ``<quantity>_<corner>`` columns."""
+    import pandas as pd
+
+    cols = {"travel_mm": report["travel_m"] * 1e3}
+    for c in hp.CORNERS:
+        q = report["corners"][c]
+        for name, key, scale in _CSV_QUANTITIES:
+            cols[f"{name}_{c}"] = q[key] * scale
+    return pd.DataFrame(cols)
+
+
+def kinematics_figure(report: dict):
+    """Toe, camber, half-track change, wheel-centre x shift, motion ratio and wheel rate
+    against wheel travel (front and rear; left side, the right mirrors it)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5), constrained_layout=True)
+    z = report["travel_m"] * 1e3
+    panels = (("toe_rad", math.degrees(1.0), "toe-in [deg]"),
+              ("camber_rad", math.degrees(1.0), "camber [deg]"),
+              ("half_track_change_m", 1e3, "half-track change (out +) [mm]"),
+              ("wc_x_shift_m", 1e3, "wheel-centre x shift (fwd +) [mm]"),
+              ("motion_ratio", 1.0, "spring motion ratio [-]"),
+              ("wheel_rate_Npm", 1e-3, "wheel rate [kN/m]"))
+    styles = {"FL": ("C0", "-"), "RL": ("C3", "-")}
+    for ax, (key, scale, label) in zip(axes.ravel(), panels):
+        for c, (col, ls) in styles.items():
+            name = "front (McPherson)" if c == "FL" else "rear (double wishbone)"
+            ax.plot(report["corners"][c][key] * scale, z, color=col, ls=ls, label=name)
+        ax.axhline(0.0, color="0.6", lw=0.6)
+        ax.set_xlabel(label)
+        ax.set_ylabel("wheel travel (bump +) [mm]")
+        ax.grid(alpha=0.3)
+    axes[0, 0].legend(loc="best", fontsize=8)
+    s = report["summary"]["static_alignment_deg"]
+    fig.suptitle(f"mjroll SUV: parallel wheel travel, body fixed (static toe "
+                 f"{s['toe_front']:+.2f}/{s['toe_rear']:+.2f} deg, camber "
+                 f"{s['camber_front']:+.2f}/{s['camber_rear']:+.2f} deg front/rear)")
+    return fig
+
+
+def write_kinematics(report: dict, out_dir) -> list:
+    """Write ``kinematics.csv``, ``kinematics.png`` and ``summary.json`` into ``out_dir``."""
+    from pathlib import Path
+
+    import matplotlib.pyplot as plt
+
+    from mjroll.output import save_figure, write_csv, write_json
+
+    out = Path(out_dir)
+    paths = [out / "kinematics.csv", out / "kinematics.png", out / "summary.json"]
+    write_csv(paths[0], kinematics_frame(report))
+    fig = kinematics_figure(report)
+    try:
+        save_figure(paths[1], fig)
+    finally:
+        plt.close(fig)
+    write_json(paths[2], report["summary"])
+    return paths

@@ -27,32 +27,18 @@ from mjroll.errors import InputError
 from mjroll.multibody import hardpoints as hp
 from mjroll.multibody.linkage import shim_rotation
 from mjroll.resources import data_file
+from mjroll.vehicle import Alignment
 
 # Largest static alignment accepted [rad]: far beyond any real setting (toe 0.5 deg, camber
 # 1-2 deg in the paper) but small enough that the shim stays a small rotation.
 MAX_STATIC_ANGLE_RAD = math.radians(10.0)
 
 
-@dataclass(frozen=True)
-class Alignment:
-    """Static toe-in and camber per axle at ride height [rad] (vehicle convention)."""
-
-    toe_front_rad: float = 0.0
-    camber_front_rad: float = 0.0
-    toe_rear_rad: float = 0.0
-    camber_rear_rad: float = 0.0
-
-    @classmethod
-    def from_degrees(cls, toe_front_deg=0.0, camber_front_deg=0.0, toe_rear_deg=0.0,
-                     camber_rear_deg=0.0) -> "Alignment":
-        return cls(*(math.radians(float(v)) for v in
-                     (toe_front_deg, camber_front_deg, toe_rear_deg, camber_rear_deg)))
-
-    def corner(self, corner: str) -> tuple[float, float]:
-        """(toe_rad, camber_rad) of a corner."""
-        if hp.axle_of(corner) == "front":
-            return self.toe_front_rad, self.camber_front_rad
-        return self.toe_rear_rad, self.camber_rear_rad
+def corner_alignment(alignment: Alignment, corner: str) -> tuple[float, float]:
+    """(toe_rad, camber_rad) of a corner from an axle :class:`mjroll.vehicle.Alignment`."""
+    if hp.axle_of(corner) == "front":
+        return alignment.toe_front_rad, alignment.camber_front_rad
+    return alignment.toe_rear_rad, alignment.camber_rear_rad
 
 
 @dataclass
@@ -110,7 +96,7 @@ def build_spec(alignment: Alignment | None = None, *, fixed_body: bool = False,
         wheel = spec.body(f"wheel_{c}")
         if wheel is None:
             raise InputError(f"no body wheel_{c}", source=str(path))
-        toe, camber = al.corner(c)
+        toe, camber = corner_alignment(al, c)
         rot = shim_rotation(c, toe, camber)
         quat = np.zeros(4)
         mujoco.mju_mat2Quat(quat, rot.ravel())
