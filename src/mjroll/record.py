@@ -376,16 +376,25 @@ def _rot(axis: str, angle_rad: np.ndarray) -> np.ndarray:
 
 
 def _align_rotation(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Smallest rotations (..., 3, 3) taking unit vectors ``a`` onto unit vectors ``b``."""
+    """Smallest rotations (..., 3, 3) taking unit vectors ``a`` onto unit vectors ``b``.
+
+    Rodrigues with v = a x b, c = a . b (unit vectors, never opposite here):
+    R = c I + [v]x + v v^T / (1 + c).
+    """
     v = np.cross(a, b)
     c = np.sum(a * b, axis=-1)
-    vx = np.zeros(a.shape[:-1] + (3, 3))
-    vx[..., 0, 1], vx[..., 0, 2] = -v[..., 2], v[..., 1]
-    vx[..., 1, 0], vx[..., 1, 2] = v[..., 2], -v[..., 0]
-    vx[..., 2, 0], vx[..., 2, 1] = -v[..., 1], v[..., 0]
-    # Rodrigues: R = I + [v]x + [v]x^2 / (1 + c); a and b are never opposite here.
-    f = (1.0 / (1.0 + c))[..., None, None]
-    return np.eye(3) + vx + vx @ vx * f
+    f = 1.0 / (1.0 + c)
+    r = v[..., :, None] * v[..., None, :] * f[..., None, None]
+    r[..., 0, 0] += c
+    r[..., 1, 1] += c
+    r[..., 2, 2] += c
+    r[..., 0, 1] -= v[..., 2]
+    r[..., 0, 2] += v[..., 1]
+    r[..., 1, 0] += v[..., 2]
+    r[..., 1, 2] -= v[..., 0]
+    r[..., 2, 0] -= v[..., 1]
+    r[..., 2, 1] += v[..., 0]
+    return r
 
 
 def exaggerate_wheel_rotation(r_cw: np.ndarray, axis_local: np.ndarray,
@@ -400,7 +409,7 @@ def exaggerate_wheel_rotation(r_cw: np.ndarray, axis_local: np.ndarray,
     """
     if factor == 1.0:
         return r_cw
-    a = np.einsum("...ij,...j->...i", r_cw, np.broadcast_to(axis_local, r_cw.shape[:-1]))
+    a = (r_cw @ np.asarray(axis_local, dtype=float)[..., None])[..., 0]
     b = a * np.array([factor, 1.0, factor])
     b = b / np.linalg.norm(b, axis=-1, keepdims=True)
     return _align_rotation(a, b) @ r_cw
@@ -726,7 +735,13 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
 
     def to_chassis(p_world: np.ndarray) -> np.ndarray:
         """World points (n, k, 3) into the chassis frame."""
-        return np.einsum("nij,nkj->nki", r_ct, p_world - x_c[:, None, :])
+        # Row vectors: (R^T d)^T = d^T R. In blocks of frames that stay in cache: ten times
+        # faster than one batched matmul over a whole cycle's 100k frames.
+        out = np.empty(p_world.shape)
+        for s in range(0, len(p_world), 4096):
+            e = s + 4096
+            np.matmul(p_world[s:e] - x_c[s:e, None, :], r_c[s:e], out=out[s:e])
+        return out
 
     def send_transform(entity: str, translation: np.ndarray, quat_xyzw: np.ndarray) -> None:
         tr = translation.astype(np.float32)
@@ -741,7 +756,7 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
 
     # Wheels relative to the chassis, toe and camber exaggerated for the drawing.
     wp_c = to_chassis(np.asarray(fr.wheel_pos_m, float))
-    r_cw = np.einsum("nij,nkjl->nkil", r_ct, quat_to_matrix(fr.wheel_quat_wxyz))
+    r_cw = r_ct[:, None] @ quat_to_matrix(fr.wheel_quat_wxyz)
     r_draw = exaggerate_wheel_rotation(r_cw, np.asarray(fr.wheel_axis_local, float), exaggerate)
     q_draw = matrix_to_quat_xyzw(r_draw)
     for k, w in enumerate(WHEELS):
@@ -799,10 +814,10 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
                 if key in ts:
                     f_local[:, k, comp] = sign * np.interp(t_frames, t_src,
                                                            np.asarray(ts[key], float))
-        f_world = np.einsum("nij,nkj->nki", r_c, f_local * np.array([1.0, 0.0, 0.0]))
+        f_world = (f_local * np.array([1.0, 0.0, 0.0])) @ r_ct
         f_world[:, :, 2] += f_local[:, :, 2]
     cp_c = _quantise(to_chassis(cp), SCENE_QUANTUM_M).astype(np.float32)
-    f_c = (_quantise(np.einsum("nij,nkj->nki", r_ct, f_world), FORCE_QUANTUM_N)
+    f_c = (_quantise(f_world @ r_c, FORCE_QUANTUM_N)
            * force_scale).astype(np.float32)
     keep = _changed_rows(cp_c, f_c)
     ent = "world/chassis/tyre_force"

@@ -1,0 +1,156 @@
+"""Benchmark: the cost of a Rerun recording of a whole cycle (FTP-75 by default).
+
+Prints, for each vehicle model available:
+
+* the wall time of ``run_cycle`` without a recording and with one (``frame_sampler`` in the
+  options, then ``record_from_result`` writing the .rrd), the overhead ratio
+  (goal: <= 1.20 for the multibody model, the issue's main job) and the file size
+  (goal: < 50 MB);
+* the cost of one ``FrameSampler.sample`` call on ``mjcf/suv.xml`` and what it adds to a
+  1 kHz simulation at the recording rate.
+
+When the multibody model is not registered in ``mjroll.run.MODELS`` yet, a multibody-sized
+scene is recorded instead: ``mjcf/suv.xml`` posed along the half-car's trajectory (chassis
+pitch, heave and travel, wheel spin, suspension joints moved with the heave) through
+``mj_kinematics`` and sampled by the ``FrameSampler`` at the recording rate; that measures
+the file size and the writing time of a full 3D recording (every hardpoint strip, 50 Hz).
+
+    python benchmarks/bench_record.py [--cycle ftp75] [--rate 50] [--skip-multibody]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+from mjroll import record
+from mjroll.run import MODELS, run_cycle
+
+
+def timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def bench_model(model: str, cycle: str, rate_hz: float, tmp: Path, repeats: int) -> None:
+    base = []
+    for _ in range(repeats):
+        _, t = timed(lambda: run_cycle(cycle, model))
+        base.append(t)
+    with_rec, rec_only = [], []
+    for i in range(repeats):
+        sampler = record.FrameSampler(rate_hz)
+
+        def go():
+            res = run_cycle(cycle, model, options={"frame_sampler": sampler})
+            t1 = time.perf_counter()
+            st = record.record_from_result(tmp / f"{model}.rrd", res,
+                                           frames=sampler.frames() if len(sampler) else None,
+                                           rate_hz=rate_hz, exaggerate=10.0)
+            return st, time.perf_counter() - t1
+
+        (stats, t_rec), t = timed(go)
+        with_rec.append(t)
+        rec_only.append(t_rec)
+    b, w = min(base), min(with_rec)
+    print(f"{model:>12s} {cycle}: run {b:7.2f} s, with recording {w:7.2f} s "
+          f"(writing {min(rec_only):.2f} s), overhead ratio {w / b:5.2f}; "
+          f"file {stats.file_size_bytes / 1e6:6.1f} MB, {stats.n_frames} frames, "
+          f"{stats.n_series_samples} series samples")
+
+
+def suv_model():
+    import mujoco
+
+    from mjroll.resources import data_file
+    path = data_file("mjcf", "suv.xml")
+    return mujoco, mujoco.MjModel.from_xml_path(str(path))
+
+
+def bench_sampler_cost(rate_hz: float) -> None:
+    mujoco, m = suv_model()
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    s = record.FrameSampler(rate_hz, duration_s=200.0)
+    s.bind(m)
+    n = 20000
+    clock = iter(np.arange(n + 10) / rate_hz)
+    per_call = min(timeit.repeat(lambda: s.sample(d, next(clock)), number=n // 4, repeat=4))
+    per_call /= n // 4
+    check = timeit.timeit(lambda: 0.5 >= s.next_time_s, number=100000) / 100000
+    print(f"FrameSampler.sample on suv.xml ({m.nsite} sites): {per_call * 1e6:.1f} us per "
+          f"sample; the per-step test {check * 1e9:.0f} ns; at {rate_hz:g} Hz in a 1 kHz loop "
+          f"that is {(per_call * rate_hz + check * 1000) * 100:.2f} % of one second of "
+          f"wall time per simulated second")
+
+
+def bench_replay(cycle: str, rate_hz: float, tmp: Path) -> None:
+    mujoco, m = suv_model()
+    d = mujoco.MjData(m)
+    res = run_cycle(cycle, "halfcar")
+    ts = res.timeseries
+    t = ts["time_s"].to_numpy()
+    v = ts["speed_mps"].to_numpy()
+    dist = np.concatenate([[0.0], np.cumsum(0.5 * (v[1:] + v[:-1]) * np.diff(t))])
+    grid = np.arange(0.0, t[-1] + 1e-9, 1.0 / rate_hz)
+    x = np.interp(grid, t, dist)
+    pitch = np.interp(grid, t, ts["pitch_rad"])
+    heave = np.interp(grid, t, ts["heave_m"])
+    spin_q = [int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"spin_{w}")])
+              for w in record.WHEELS]
+    susp_q = [int(m.jnt_qposadr[j]) for j in range(m.njnt)
+              if m.jnt_type[j] in (mujoco.mjtJoint.mjJNT_HINGE, mujoco.mjtJoint.mjJNT_SLIDE)
+              and int(m.jnt_qposadr[j]) not in spin_q]
+    sampler = record.FrameSampler(rate_hz, duration_s=float(t[-1]))
+    sampler.bind(m, wheel_radius_m=res.vehicle.tyre.unloaded_radius_m)
+    q0 = m.qpos0.copy()
+    t0 = time.perf_counter()
+    for i, tt in enumerate(grid):
+        d.qpos[:] = q0
+        d.qpos[0] = x[i]
+        d.qpos[2] += heave[i]
+        d.qpos[3:7] = (np.cos(pitch[i] / 2), 0.0, np.sin(pitch[i] / 2), 0.0)
+        for a in spin_q:
+            d.qpos[a] = x[i] / 0.367
+        for a in susp_q:  # joints swing with the body (not loop-consistent: looks only)
+            d.qpos[a] += 2.0 * heave[i]
+        mujoco.mj_kinematics(m, d)
+        sampler.sample(d, tt)
+    t_replay = time.perf_counter() - t0
+    frames = sampler.frames()
+    (stats, t_rec) = timed(lambda: record.record_run(tmp / "replay.rrd", ts, frames=frames,
+                                                     exaggerate=10.0))
+    print(f"multibody-sized scene (suv.xml replay, {len(frames.suspension_strips())} strips, "
+          f"{len(frames)} frames at {rate_hz:g} Hz): writing {t_rec:.2f} s, file "
+          f"{stats.file_size_bytes / 1e6:.1f} MB (replay itself {t_replay:.1f} s, not counted)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cycle", default="ftp75")
+    ap.add_argument("--rate", type=float, default=record.DEFAULT_RATE_HZ)
+    ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--skip-multibody", action="store_true")
+    args = ap.parse_args()
+    with tempfile.TemporaryDirectory() as d:
+        tmp = Path(d)
+        bench_model("halfcar", args.cycle, args.rate, tmp, args.repeats)
+        if "multibody" in MODELS and not args.skip_multibody:
+            bench_model("multibody", args.cycle, args.rate, tmp, 1)
+        else:
+            print("multibody model not registered (or skipped): recording a replayed scene")
+        try:
+            bench_sampler_cost(args.rate)
+            bench_replay(args.cycle, args.rate, tmp)
+        except FileNotFoundError as exc:
+            print(f"no suv.xml: {exc}")
+
+
+if __name__ == "__main__":
+    main()
