@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 
 import pandas as pd
 import pytest
@@ -134,3 +135,19 @@ def test_cli_failed_run_exit_status_1(run_cli, short_cycle, tmp_path):
     assert proc.returncode == 1
     assert "2 runs: 2 ran, 0 skipped (finished before), 1 failed" in proc.stdout
     assert "zero toe and camber" in proc.stderr
+
+
+def test_user_files_travel_with_the_runs(short_cycle, tmp_path):
+    # Workers on other machines cannot read the driver's files: the loaded cycle and
+    # vehicle go with each run, so deleting the files after planning changes nothing.
+    vehicle = tmp_path / "heavier.toml"
+    vehicle.write_text(default_vehicle().to_toml().replace("mass_kg = 1936.0", "mass_kg = 2200.0"))
+    specs = sweep.expand_grid([short_cycle], ["halfcar"], [0.0, 0.5], [0.0],
+                              tyre_models=["constant"], vehicles=[str(vehicle)])
+    vehicle.unlink()
+    os.unlink(short_cycle)
+    res = sweep.run_sweep(specs, tmp_path / "s", workers=2)  # two spawned processes
+    expected = DEFAULT_RRC * 2200.0 * GRAVITY_MPS2 * specs[0].cycle_obj.distance_m
+    for row in res.results.itertuples():
+        assert row.status == "ok", row.error
+        assert row.rolling_loss_J == pytest.approx(expected, rel=1e-3)

@@ -73,9 +73,11 @@ _UNIT_SUFFIXES = {"J", "N", "W", "Nm", "m", "s", "deg", "rad", "mps", "kmh", "kg
 class RunSpec:
     """One run of a sweep: plain, picklable inputs (angles in degrees, as the user gave them).
 
-    ``cycle`` is a built-in cycle name or the absolute path of a cycle CSV; ``vehicle`` is
-    the absolute path of a vehicle TOML or None for the built-in vehicle; ``tyre_model`` None
-    means the vehicle's own tyre model. ``key`` is the run key (see :func:`run_key`).
+    ``cycle`` is a canonical built-in cycle name or the absolute path of a cycle CSV;
+    ``vehicle`` is the absolute path of a vehicle TOML or None for the built-in vehicle;
+    ``tyre_model`` None means the vehicle's own tyre model. ``key`` is the run key (see
+    :func:`run_key`). A user's cycle or vehicle file travels as its loaded object
+    (``cycle_obj``, ``vehicle_obj``), so that workers on other machines need not see the file.
     """
 
     cycle: str
@@ -89,6 +91,8 @@ class RunSpec:
     key: str
     mjroll_version: str
     keep_timeseries: bool = False
+    cycle_obj: Any = dataclasses.field(default=None, compare=False, repr=False)
+    vehicle_obj: Any = dataclasses.field(default=None, compare=False, repr=False)
 
     @property
     def is_reference(self) -> bool:
@@ -123,8 +127,11 @@ def _sha256(data: bytes) -> str:
     return hashlib.sha256(data).hexdigest()
 
 
-def cycle_fingerprint(cycle: str) -> dict:
-    """Name and content hash of a cycle (the trace itself, so an edited CSV changes the key)."""
+def cycle_fingerprint(cycle) -> dict:
+    """Name and content hash of a cycle (the trace itself, so an edited CSV changes the key).
+
+    ``cycle``: a built-in name, a CSV path or a loaded :class:`mjroll.cycles.Cycle`.
+    """
     from mjroll.cycles import load_cycle
 
     cyc = load_cycle(cycle)
@@ -241,19 +248,30 @@ def expand_grid(
     if add_reference and (0.0, 0.0) not in alignments:
         alignments.insert(0, (0.0, 0.0))
 
-    cycle_fps = {c: cycle_fingerprint(c) for c in cycles}
-    vehicle_fps = {}
+    from mjroll.cycles import builtin_name, load_cycle
+
+    # Bad files fail here, naming the file and the row or key, before any run.
+    cycle_objs, cycle_fps = {}, {}
+    for cycle in cycles:
+        name = builtin_name(str(cycle))
+        obj = load_cycle(cycle)
+        cycle = name or str(Path(cycle).resolve())
+        cycle_objs[cycle] = None if name else obj
+        cycle_fps[cycle] = cycle_fingerprint(obj)
+    vehicle_objs, vehicle_fps = {}, {}
     for vehicle in vehicles:
+        obj = None
         if vehicle is not None:
             from mjroll.vehicle import load_vehicle
 
-            load_vehicle(vehicle)  # a bad file fails here, naming its key, before any run
+            obj = load_vehicle(vehicle)
             vehicle = str(Path(vehicle).resolve())
+        vehicle_objs[vehicle] = obj
         vehicle_fps[vehicle] = vehicle_fingerprint(vehicle)
 
     specs = []
     for cycle, model, tyre, vehicle, (toe, camber) in itertools.product(
-        cycles, models, tyre_models, vehicle_fps, alignments
+        cycle_fps, models, tyre_models, vehicle_fps, alignments
     ):
         inputs = {
             "cycle": cycle, "model": model, "tyre_model": tyre,
@@ -263,7 +281,8 @@ def expand_grid(
         }
         key = run_key(inputs, cycle_fp=cycle_fps[cycle], vehicle_fp=vehicle_fps[vehicle])
         specs.append(RunSpec(**inputs, key=key, mjroll_version=__version__,
-                             keep_timeseries=keep_timeseries))
+                             keep_timeseries=keep_timeseries, cycle_obj=cycle_objs[cycle],
+                             vehicle_obj=vehicle_objs[vehicle]))
     return specs
 
 
@@ -278,8 +297,10 @@ def run_spec(spec: RunSpec):
 
     alignment = Alignment.from_deg(spec.toe_front_deg, spec.toe_rear_deg,
                                    spec.camber_front_deg, spec.camber_rear_deg)
-    return run_cycle(spec.cycle, spec.model, vehicle=spec.vehicle,
-                     tyre_model=spec.tyre_model, alignment=alignment)
+    cycle = spec.cycle_obj if spec.cycle_obj is not None else spec.cycle
+    vehicle = spec.vehicle_obj if spec.vehicle_obj is not None else spec.vehicle
+    return run_cycle(cycle, spec.model, vehicle=vehicle, tyre_model=spec.tyre_model,
+                     alignment=alignment)
 
 
 def loss_power_series(timeseries: pd.DataFrame) -> pd.DataFrame:
