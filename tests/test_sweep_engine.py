@@ -213,3 +213,18 @@ def test_bad_scheduler_address_is_input_error(cycle_csv, tmp_path, monkeypatch):
     with pytest.raises(InputError, match="--scheduler.*cannot connect"):
         sweep.run_sweep(specs, tmp_path / "s", scheduler="tcp://127.0.0.1:9",
                         runner=closed_form_runner)
+
+
+def test_progress_bar_text():
+    import io
+
+    from mjroll.cli.sweep_cmd import ProgressBar
+
+    stream = io.StringIO()
+    bar = ProgressBar(stream=stream, width=10)
+    for done, failed in ((0, 0), (2, 1), (4, 1)):
+        bar(done, 4, failed)
+    text = stream.getvalue()
+    assert "\r[..........] 0/4 runs" in text
+    assert "\r[#####.....] 2/4 runs, 1 failed" in text
+    assert "\r[##########] 4/4 runs, 1 failed" in text and text.endswith("\n")

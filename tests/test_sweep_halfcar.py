@@ -151,3 +151,21 @@ def test_user_files_travel_with_the_runs(short_cycle, tmp_path):
     for row in res.results.itertuples():
         assert row.status == "ok", row.error
         assert row.rolling_loss_J == pytest.approx(expected, rel=1e-3)
+
+
+def test_interrupt_with_worker_processes_then_resume(short_cycle, tmp_path):
+    specs = halfcar_grid(short_cycle, toe=(0.0, 0.25, 0.5), camber=(0.0, -1.0))
+
+    def ctrl_c_after_two(done, total, failed):
+        if done == 2:
+            raise KeyboardInterrupt
+
+    out = tmp_path / "s"
+    with pytest.raises(KeyboardInterrupt):
+        sweep.run_sweep(specs, out, workers=2, progress=ctrl_c_after_two)
+    finished = {p.parent.name for p in (out / "runs").glob("*/run.json")}
+    assert len(finished) == 2
+    res = sweep.run_sweep(specs, out, workers=2)
+    assert (res.n_skipped, res.n_ran, res.n_failed) == (2, len(specs) - 2, 0)
+    fresh = sweep.run_sweep(specs, tmp_path / "fresh", workers=1)
+    pd.testing.assert_frame_equal(res.results[NUMBERS], fresh.results[NUMBERS])
