@@ -14,7 +14,7 @@
 -->
 <mujoco model="mjroll_suv">
   <compiler angle="radian" inertiafromgeom="false" autolimits="true"/>
-  <option timestep="0.001" integrator="implicitfast" solver="Newton" iterations="50" tolerance="1e-10"/>
+  <option timestep="0.001" integrator="discrete" solver="Newton" iterations="50" tolerance="1e-10"/>
   <visual><global offwidth="1280" offheight="720"/></visual>
   <default>
     <geom contype="0" conaffinity="0" group="1" rgba="0.6 0.6 0.65 1"/>
@@ -29,7 +29,7 @@
     <default class="tyre"><geom type="cylinder" rgba="0.12 0.12 0.12 0.9"/></default>
     <default class="rim"><geom type="cylinder" rgba="0.75 0.75 0.78 1"/></default>
     <default class="spoke"><geom rgba="0.9 0.8 0.1 1"/></default>
-    <default class="body"><geom type="box" rgba="0.55 0.1 0.1 0.25"/></default>
+    <default class="body"><geom type="box" group="2" rgba="0.55 0.1 0.1 0.25"/></default>
     <tendon width="0.02"/>
   </default>
   <worldbody>

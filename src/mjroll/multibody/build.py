@@ -39,10 +39,16 @@ import numpy as np
 from mjroll.multibody import hardpoints as hp
 from mjroll.multibody.linkage import STRUT_CM_FRACTION, CornerLinkage
 
-# Solver settings (see docs/multibody.md): 1 ms steps for a 1 kHz cycle simulation; the
-# loop closures at solref 0.004 (2 x 2 ms would be the floor: solref >= 2 timestep).
+# Solver settings (measured in docs/multibody.md): 1 ms steps for a 1 kHz cycle simulation.
+# "discrete" (MuJoCo 4's implicit-in-position integrator, which folds the spring stiffness in
+# with the constraints) keeps the loop-closure gap 20-50x smaller than "implicitfast" at the
+# same cost per step (3 um vs 81 um under a 4 m/s^2 braking step at 1 ms; 16 um vs 0.8 mm
+# at 4 ms). Loop closures at solref 0.004 s (MuJoCo's guide: 0.004-0.005 for loop
+# closures; it is raised to 2 timesteps when the step is longer) with an impedance of
+# 0.9999: the constraint's static compliance scales with (1 - d) / d, and the default 0.9-0.95
+# let a 550 N tie-rod force open the joint by 0.2 mm (0.04 deg of toe).
 TIMESTEP_S = 0.001
-INTEGRATOR = "implicitfast"
+INTEGRATOR = "discrete"
 EQ_SOLREF = (0.004, 1.0)
 EQ_SOLIMP = (0.9999, 0.9999, 0.001, 0.5, 2.0)
 
@@ -326,7 +332,7 @@ def generate() -> str:
     add('    <default class="tyre"><geom type="cylinder" rgba="0.12 0.12 0.12 0.9"/></default>')
     add('    <default class="rim"><geom type="cylinder" rgba="0.75 0.75 0.78 1"/></default>')
     add('    <default class="spoke"><geom rgba="0.9 0.8 0.1 1"/></default>')
-    add('    <default class="body"><geom type="box" rgba="0.55 0.1 0.1 0.25"/></default>')
+    add('    <default class="body"><geom type="box" group="2" rgba="0.55 0.1 0.1 0.25"/></default>')
     add('    <tendon width="0.02"/>')
     add("  </default>")
     add("  <worldbody>")
