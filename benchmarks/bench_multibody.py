@@ -1,0 +1,88 @@
+"""Multibody loop speed and time-step accuracy (issue 6).
+
+Prints, for a whole cycle (default FTP-75) on the MJCF SUV with the EBM tyre:
+  * the real-time factor of the full loop (tyre elements, driver, audit, output),
+  * the overhead ratio: full loop wall time / a bare ``mj_step`` loop of the same model
+    over the same number of steps (same time step and solver, no Python work per step),
+  * the tracking, loop-closure and energy-balance figures of the run,
+  * with ``--halving``: the same cycle at half the time step and the relative change of
+    the cycle's rolling loss (target < 0.2 %).
+
+    /tmp/venv/bin/python benchmarks/bench_multibody.py [--cycle ftp75] [--dt 0.004]
+        [--tyre ebm] [--halving] [--all-cycles]
+
+The machine is shared: the ratio (both loops measured back to back) is the robust figure.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import mujoco
+
+from mjroll.cycles import load_cycle
+from mjroll.multibody.model import load_model
+from mjroll.run import run_cycle
+
+
+def bare_loop_s(n_steps: int, dt: float) -> float:
+    model, _ = load_model()
+    model.opt.timestep = dt
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    # the car would fall through the road without tyres: time the same number of steps in
+    # chunks from the design state (the cost per step does not depend on the state)
+    chunk = 2000
+    t0 = time.perf_counter()
+    done = 0
+    while done < n_steps:
+        k = min(chunk, n_steps - done)
+        mujoco.mj_resetData(model, data)
+        mujoco.mj_step(model, data, nstep=k)
+        done += k
+    return time.perf_counter() - t0
+
+
+def one(cycle: str, dt: float, tyre: str):
+    cyc = load_cycle(cycle)
+    res = run_cycle(cyc, "multibody", tyre_model=tyre, options={"timestep_s": dt})
+    return cyc, res.summary
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--cycle", default="ftp75")
+    ap.add_argument("--dt", type=float, default=0.004)
+    ap.add_argument("--tyre", default="ebm")
+    ap.add_argument("--halving", action="store_true")
+    ap.add_argument("--all-cycles", action="store_true")
+    a = ap.parse_args()
+    cycles = ["nedc", "ftp75", "hwfet", "wltc", "us06"] if a.all_cycles else [a.cycle]
+    for name in cycles:
+        cyc, s = one(name, a.dt, a.tyre)
+        sim_wall = s["duration_s"] / s["real_time_factor"]
+        n_steps = int(round((cyc.duration_s + 1.5) / a.dt))
+        bare = bare_loop_s(n_steps, a.dt)
+        print(f"{name}: {cyc.duration_s:.0f} s at dt = {a.dt * 1000:.1f} ms "
+              f"({s['integrator']}, {s['solver']}), tyre {a.tyre}")
+        print(f"  real-time factor      {s['real_time_factor']:.1f}")
+        print(f"  loop wall time        {sim_wall:.1f} s; bare mj_step loop {bare:.1f} s; "
+              f"overhead ratio {sim_wall / bare:.2f}")
+        print(f"  tracking              max {s['speed_error_max_kmh']:.3f} km/h, "
+              f"rms {s['speed_error_rms_kmh']:.4f} km/h")
+        print(f"  loop closure max      {s['loop_closure_max_m'] * 1000:.4f} mm")
+        print(f"  energy residual       {s['energy_balance_residual_rel'] * 100:.4f} % of drive work")
+        print(f"  rolling loss          {s['rolling_loss_J'] / 1000:.3f} kJ "
+              f"(conventional {s['rolling_loss_conventional_J'] / 1000:.3f} kJ, "
+              f"{s['rolling_loss_rel_diff'] * 100:+.3f} %)")
+        if a.halving:
+            _, s2 = one(name, a.dt / 2, a.tyre)
+            rel = (s2["rolling_loss_J"] - s["rolling_loss_J"]) / s["rolling_loss_J"]
+            print(f"  dt halved to {a.dt * 500:.1f} ms: rolling loss {s2['rolling_loss_J'] / 1000:.3f} kJ, "
+                  f"change {rel * 100:+.4f} % (target < 0.2 %); closure "
+                  f"{s2['loop_closure_max_m'] * 1000:.4f} mm; rtf {s2['real_time_factor']:.1f}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,73 @@
+"""``mjroll compare CYCLE``: the paper's half-car, a half-car reduced from the multibody
+model and the multibody model on one cycle, side by side."""
+
+from __future__ import annotations
+
+import json
+import re
+import sys
+from pathlib import Path
+
+from mjroll.errors import InputError
+
+
+def register(sub) -> None:
+    from mjroll.cli.run_cmd import MAX_CAMBER_DEG, MAX_TOE_DEG, _angle
+
+    p = sub.add_parser(
+        "compare", help="half-car (paper, reduced) against the multibody model on one cycle",
+        description="Run the paper's half-car, a half-car reduced from the multibody model and "
+        "the multibody model on CYCLE; write comparison.csv, comparison.json and "
+        "comparison.png into --out (default runs/CYCLE_compare). Angles in degrees.")
+    p.add_argument("cycle", metavar="CYCLE", help="built-in cycle name or CSV path")
+    p.add_argument("--out", metavar="DIR", help="output directory")
+    toe, camber = _angle(MAX_TOE_DEG), _angle(MAX_CAMBER_DEG)
+    p.add_argument("--toe", type=toe, metavar="DEG", help="static toe, both axles")
+    p.add_argument("--camber", type=camber, metavar="DEG", help="static camber, both axles")
+    p.add_argument("--toe-front", type=toe, metavar="DEG")
+    p.add_argument("--toe-rear", type=toe, metavar="DEG")
+    p.add_argument("--camber-front", type=camber, metavar="DEG")
+    p.add_argument("--camber-rear", type=camber, metavar="DEG")
+    p.add_argument("--tyre-model", metavar="NAME", help="tyre model (default: the vehicle's)")
+    p.add_argument("--vehicle", metavar="FILE", help="vehicle TOML file (default: built-in SUV)")
+    p.add_argument("--json", action="store_true", help="print the comparison as JSON only")
+    p.add_argument("--quiet", action="store_true", help="no progress output")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from mjroll.cli.run_cmd import alignment_from_args
+    from mjroll.compare import compare, write_comparison
+
+    if args.out:
+        out = Path(args.out)
+    else:
+        stem = Path(args.cycle).stem if args.cycle.lower().endswith(".csv") else args.cycle
+        out = Path("runs") / (re.sub(r"[^A-Za-z0-9_.-]+", "_", stem.lower()) + "_compare")
+    if out.exists() and not out.is_dir():
+        raise InputError("exists and is not a directory", source="--out")
+    options = {}
+    if not args.quiet and not args.json and sys.stderr.isatty():
+        options["progress"] = _progress
+    result = compare(args.cycle, vehicle=args.vehicle, tyre_model=args.tyre_model,
+                     alignment=alignment_from_args(args), options=options)
+    if options:
+        print(file=sys.stderr)
+    paths = write_comparison(result, out)
+    if args.json:
+        print(json.dumps({"cycle": result["cycle"], "models": result["rows"]}, indent=2))
+        return 0
+    print(f"{result['cycle']}: half-car against multibody")
+    print(f"  {'model':<17}{'loss kJ':>10}{'vs MB':>9}{'RMS dFz front N':>17}"
+          f"{'RMS dFz rear N':>16}{'RMS dpitch deg':>16}")
+    for r in result["rows"]:
+        print(f"  {r['model']:<17}{r['rolling_loss_J'] / 1e3:10.2f}"
+              f"{r['rolling_loss_rel_diff_to_multibody']:+9.3%}"
+              f"{r['rms_front_axle_load_diff_N']:17.1f}{r['rms_rear_axle_load_diff_N']:16.1f}"
+              f"{r['rms_pitch_diff_rad'] * 57.29577951308232:16.4f}")
+    print(f"  wrote {paths[0]}, {paths[2].name} and {paths[1].name}")
+    return 0
+
+
+def _progress(fraction: float) -> None:
+    print(f"\r  multibody {fraction:6.1%}", end="", file=sys.stderr, flush=True)

@@ -1,0 +1,218 @@
+"""Half-car against multibody: three models on one cycle, side by side.
+
+1. ``halfcar_paper``: the paper's half-car (Table 3: axle rates 2 k, damping 2 c, the whole
+   vehicle's mass, pitch inertia and CG height).
+2. ``halfcar_reduced``: a half-car reduced from the multibody model: mass, CG (height and
+   axle distances) and pitch inertia about the CG from the MJCF bodies at the design pose;
+   per-wheel rate = the suspension wheel rate from the kinematic analysis
+   (:func:`mjroll.multibody.kinematics.parallel_travel`, at ride height) in series with the
+   tyre's radial stiffness, ``k = k_w k_t / (k_w + k_t)`` (the half-car has no tyre of its
+   own); per-wheel damping = damper rate times the damper motion ratio squared,
+   ``c = c_d MR_d^2``.
+3. ``multibody``: the MuJoCo SUV with the tyre forces in the loop.
+
+For each half-car the distance from the full model: RMS difference of the front and rear
+axle loads, of pitch and heave (on the multibody's time grid), and the rolling-loss
+difference relative to the multibody's. Written as ``comparison.csv`` (one row per model),
+``comparison.json`` and ``comparison.png``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+from mjroll.output import save_figure, write_csv, write_json
+
+MODEL_LABELS = {
+    "halfcar_paper": "half-car, paper Table 3",
+    "halfcar_reduced": "half-car reduced from the multibody model",
+    "multibody": "multibody (MuJoCo)",
+}
+
+
+def multibody_mass_properties(model, data) -> dict:
+    """Whole-vehicle mass [kg], CG [m] and pitch inertia about the CG [kg m^2] of a compiled
+    model in the state of ``data`` (after ``mj_forward``): sums over the bodies,
+    ``I_yy = sum (R I_b R^T)_yy + m ((x - x_G)^2 + (z - z_G)^2)``."""
+    m = np.asarray(model.body_mass[1:], dtype=float)
+    pos = np.asarray(data.xipos[1:], dtype=float)
+    total = float(m.sum())
+    cg = (m[:, None] * pos).sum(axis=0) / total
+    iyy = 0.0
+    for b in range(1, model.nbody):
+        R = np.asarray(data.ximat[b]).reshape(3, 3)
+        I_world = R @ np.diag(model.body_inertia[b]) @ R.T
+        dx, _, dz = pos[b - 1] - cg
+        iyy += float(I_world[1, 1]) + float(model.body_mass[b]) * (dx * dx + dz * dz)
+    return {"mass_kg": total, "cg_m": cg.tolist(), "iyy_kgm2": iyy}
+
+
+def reduced_halfcar_vehicle(vehicle):
+    """The vehicle of the reduced half-car (see the module docstring) and its derivation."""
+    import mujoco
+
+    from mjroll.multibody import hardpoints as hp
+    from mjroll.multibody.kinematics import parallel_travel
+    from mjroll.multibody.model import load_model
+
+    model, info = load_model()
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    mp = multibody_mass_properties(model, data)
+    xg, _, zg = mp["cg_m"]
+    wc = {c: np.asarray(data.xanchor[info.spin_joint[c]], dtype=float) for c in hp.CORNERS}
+    road_z = float(wc["FL"][2]) - hp.ride_height_wheel_centre_m("FL")
+    ride = parallel_travel(travel_m=0.01, step_m=0.002)["ride"]
+    kt = hp.TYRE_VERTICAL_STIFFNESS_NPM
+    axles = {}
+    for axle, c in (("front", "FL"), ("rear", "RL")):
+        kw = ride[c]["wheel_rate_Npm"]
+        cd = float(model.tendon_damping[info.damper_tendon[c]])
+        mr = ride[c]["damper_motion_ratio"]
+        axles[axle] = {"suspension_wheel_rate_Npm": kw, "ride_rate_Npm": kw * kt / (kw + kt),
+                       "damper_rate_Nspm": cd, "damper_motion_ratio": mr,
+                       "wheel_damping_Nspm": cd * mr * mr}
+    lf = float(wc["FL"][0]) - xg
+    lr = xg - float(wc["RL"][0])
+    veh = replace(
+        vehicle, name=vehicle.name + " (half-car reduced from the multibody model)",
+        mass_kg=mp["mass_kg"], iyy_kgm2=mp["iyy_kgm2"], cg_height_m=zg - road_z,
+        lf_m=lf, lr_m=lr,
+        front=replace(vehicle.front, stiffness_N_per_m=axles["front"]["ride_rate_Npm"],
+                      damping_Ns_per_m=axles["front"]["wheel_damping_Nspm"]),
+        rear=replace(vehicle.rear, stiffness_N_per_m=axles["rear"]["ride_rate_Npm"],
+                     damping_Ns_per_m=axles["rear"]["wheel_damping_Nspm"]),
+    )
+    derivation = {"mass_kg": mp["mass_kg"], "iyy_kgm2": mp["iyy_kgm2"],
+                  "cg_height_m": zg - road_z, "lf_m": lf, "lr_m": lr, "axles": axles,
+                  "tyre_radial_stiffness_Npm": kt}
+    return veh, derivation
+
+
+def _axle_loads(ts):
+    if "fz_front_N" in ts.columns:
+        return ts["fz_front_N"].to_numpy(), ts["fz_rear_N"].to_numpy()
+    return ((ts["fz_FL_N"] + ts["fz_FR_N"]).to_numpy(), (ts["fz_RL_N"] + ts["fz_RR_N"]).to_numpy())
+
+
+def _rms(a) -> float:
+    a = np.asarray(a, dtype=float)
+    return float(np.sqrt(np.mean(a * a))) if a.size else 0.0
+
+
+def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=None,
+            options: dict | None = None) -> dict:
+    """Run the three models on ``cycle``; returns ``{"rows": [...], "series": {...},
+    "reduction": {...}, "cycle": name}`` (SI units)."""
+    from mjroll.run import resolve_cycle, run_cycle
+    from mjroll.vehicle import load_vehicle
+
+    cyc = resolve_cycle(cycle)
+    veh = load_vehicle(vehicle)
+    reduced, derivation = reduced_halfcar_vehicle(veh)
+    opts = dict(options or {})
+    runs = {
+        "halfcar_paper": run_cycle(cyc, "halfcar", vehicle=veh, tyre_model=tyre_model,
+                                   alignment=alignment, options=opts),
+        "halfcar_reduced": run_cycle(cyc, "halfcar", vehicle=reduced, tyre_model=tyre_model,
+                                     alignment=alignment, options=opts),
+        "multibody": run_cycle(cyc, "multibody", vehicle=veh, tyre_model=tyre_model,
+                               alignment=alignment, options=opts),
+    }
+    mb = runs["multibody"].timeseries
+    t = mb["time_s"].to_numpy()
+    ref_front, ref_rear = _axle_loads(mb)
+    ref = {"pitch_rad": mb["pitch_rad"].to_numpy(), "heave_m": mb["heave_m"].to_numpy(),
+           "fz_front_N": ref_front, "fz_rear_N": ref_rear}
+    loss_mb = runs["multibody"].summary["rolling_loss_J"]
+    rows = []
+    series = {"time_s": t}
+    for key, res in runs.items():
+        ts = res.timeseries
+        tt = ts["time_s"].to_numpy()
+        front, rear = _axle_loads(ts)
+        q = {"pitch_rad": ts["pitch_rad"].to_numpy(), "heave_m": ts["heave_m"].to_numpy(),
+             "fz_front_N": front, "fz_rear_N": rear}
+        on_t = {k: np.interp(t, tt, v) for k, v in q.items()}
+        for k, v in on_t.items():
+            series[f"{k.rsplit('_', 1)[0]}_{key}_{k.rsplit('_', 1)[1]}"] = v
+        s = res.summary
+        loss = s["rolling_loss_J"]
+        rows.append({
+            "model": key,
+            "description": MODEL_LABELS[key],
+            "rolling_loss_J": loss,
+            "rolling_loss_front_share": s["rolling_loss_front_share"],
+            "rolling_loss_rel_diff_to_conventional": s["rolling_loss_rel_diff"],
+            "rolling_loss_rel_diff_to_multibody": (loss - loss_mb) / loss_mb if loss_mb else 0.0,
+            "rms_front_axle_load_diff_N": _rms(on_t["fz_front_N"] - ref["fz_front_N"]),
+            "rms_rear_axle_load_diff_N": _rms(on_t["fz_rear_N"] - ref["fz_rear_N"]),
+            "rms_pitch_diff_rad": _rms(on_t["pitch_rad"] - ref["pitch_rad"]),
+            "rms_heave_diff_m": _rms(on_t["heave_m"] - ref["heave_m"]),
+            "pitch_max_abs_rad": float(np.max(np.abs(q["pitch_rad"]))),
+            "heave_max_abs_m": float(np.max(np.abs(q["heave_m"]))),
+            "front_axle_load_range_N": float(front.max() - front.min()),
+        })
+    # cumulative rolling loss, for the figure
+    for key, res in runs.items():
+        ts = res.timeseries
+        tt = ts["time_s"].to_numpy()
+        p = sum(ts[f"loss_power_{c}_W"].to_numpy() for c in ("FL", "FR", "RL", "RR"))
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(tt))])
+        series[f"rolling_loss_{key}_J"] = np.interp(t, tt, cum)
+    return {"cycle": cyc.name, "rows": rows, "series": series, "reduction": derivation,
+            "multibody_summary": {k: v for k, v in runs["multibody"].summary.items()
+                                  if isinstance(v, (int, float, str))}}
+
+
+def comparison_figure(result: dict):
+    """Pitch, heave, axle loads and cumulative rolling loss of the three models."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    s = result["series"]
+    t = s["time_s"]
+    fig, axes = plt.subplots(5, 1, figsize=(10, 12), sharex=True)
+    panels = (("pitch_{}_rad", math.degrees(1.0), "pitch [deg] (+ nose down)"),
+              ("heave_{}_m", 1e3, "heave [mm]"),
+              ("fz_front_{}_N", 1e-3, "front axle load [kN]"),
+              ("fz_rear_{}_N", 1e-3, "rear axle load [kN]"),
+              ("rolling_loss_{}_J", 1e-3, "rolling loss [kJ]"))
+    styles = {"halfcar_paper": ("C0", "-"), "halfcar_reduced": ("C1", "--"),
+              "multibody": ("k", "-")}
+    for ax, (pat, scale, label) in zip(axes, panels):
+        for key, (col, ls) in styles.items():
+            name = pat.format(key)
+            if name in s:
+                ax.plot(t, np.asarray(s[name]) * scale, color=col, ls=ls, lw=0.9,
+                        label=MODEL_LABELS[key])
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[-1].set_xlabel("time [s]")
+    fig.suptitle(f"{result['cycle']}: half-car against multibody")
+    fig.tight_layout()
+    return fig
+
+
+def write_comparison(result: dict, out_dir) -> list[Path]:
+    """``comparison.csv``, ``comparison.json`` and ``comparison.png`` in ``out_dir``."""
+    import matplotlib.pyplot as plt
+    import pandas as pd
+
+    out = Path(out_dir)
+    paths = [out / "comparison.csv", out / "comparison.png", out / "comparison.json"]
+    write_csv(paths[0], pd.DataFrame(result["rows"]))
+    fig = comparison_figure(result)
+    save_figure(paths[1], fig)
+    plt.close(fig)
+    write_json(paths[2], {"cycle": result["cycle"], "models": result["rows"],
+                          "reduced_halfcar": result["reduction"],
+                          "multibody": result["multibody_summary"]})
+    return paths
