@@ -1,0 +1,106 @@
+"""``mjroll tyre eval`` (one operating point) and ``mjroll tyre map`` (Fig. 5/6 maps)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+from mjroll.errors import InputError
+from mjroll.tyre import MODEL_NAMES, get_model
+
+
+def register(sub) -> None:
+    p = sub.add_parser("tyre", help="evaluate tyre rolling-loss models, draw tyre maps",
+                       description="Tyre rolling-loss models: ebm (reconstructed Extended "
+                       "Brush Model), constant (ISO 28580), j2452 (SAE J2452), mf61 (Magic "
+                       "Formula rolling resistance from a .tir file).")
+    tsub = p.add_subparsers(dest="tyre_command", metavar="ACTION")
+    tsub.required = True
+    e = tsub.add_parser("eval", help="evaluate a model at one operating point",
+                        description="Evaluate a tyre model at one operating point. Angles in "
+                        "the tyre's axes: --toe is the side-slip angle (+ when the wheel "
+                        "heading points left of its travel), --camber + when the top leans "
+                        "to the tyre's left.")
+    e.add_argument("--fz", type=float, required=True, metavar="N", help="vertical load [N]")
+    e.add_argument("--speed-kmh", type=float, required=True, metavar="V", help="speed [km/h]")
+    e.add_argument("--toe", type=float, default=0.0, metavar="DEG",
+                   help="side-slip (toe) angle [deg], default 0")
+    e.add_argument("--camber", type=float, default=0.0, metavar="DEG",
+                   help="camber angle [deg], default 0")
+    _model_args(e)
+    e.add_argument("--json", action="store_true", help="print JSON only")
+    e.set_defaults(func=run_eval)
+    m = tsub.add_parser("map", help="write the paper's Fig. 5 and Fig. 6 maps (PNG + CSV)",
+                        description="Write fig5.png (RRC against load; RRC against toe and "
+                        "camber), fig6.png (dissipation against toe x camber at the front "
+                        "static load, 80 km/h) and their data as CSV into DIR.")
+    m.add_argument("--out", required=True, metavar="DIR", help="output directory")
+    _model_args(m)
+    m.set_defaults(func=run_map)
+
+
+def _model_args(p) -> None:
+    p.add_argument("--model", default="ebm", metavar="NAME",
+                   help=f"tyre model: {', '.join(MODEL_NAMES)} (default ebm)")
+    p.add_argument("--tir", metavar="FILE", help=".tir property file (model mf61; default: "
+                   "the shipped 235/75 R15 file)")
+
+
+def _model(args):
+    name = str(args.model).strip().lower()
+    if name not in MODEL_NAMES:
+        raise InputError(f"unknown tyre model {args.model!r} (choose from "
+                         f"{', '.join(MODEL_NAMES)})", source="--model")
+    if args.tir is not None and name != "mf61":
+        raise InputError("--tir applies to --model mf61 only", source="--tir")
+    return get_model(name, tir_path=args.tir) if name == "mf61" else get_model(name)
+
+
+def _finite(value: float, option: str, lo: float, hi: float) -> float:
+    if not math.isfinite(value) or not lo <= value <= hi:
+        raise InputError(f"must be a number in [{lo:g}, {hi:g}], got {value}", source=option)
+    return value
+
+
+def run_eval(args) -> int:
+    fz = _finite(args.fz, "--fz", -1e6, 1e6)
+    vk = _finite(args.speed_kmh, "--speed-kmh", 0.0, 400.0)
+    toe = _finite(args.toe, "--toe", -30.0, 30.0)
+    cam = _finite(args.camber, "--camber", -30.0, 30.0)
+    model = _model(args)
+    r = model.evaluate(fz, vk / 3.6, math.radians(toe), math.radians(cam))
+    out = {
+        "model": model.name, "fz_N": fz, "speed_mps": vk / 3.6, "slip_angle_deg": toe,
+        "camber_deg": cam, "rolling_resistance_N": float(r.rolling_resistance_N),
+        "lateral_force_N": float(r.lateral_force_N),
+        "aligning_moment_Nm": float(r.aligning_moment_Nm),
+        "loss_power_W": float(r.loss_power_W), "rrc": float(r.rrc),
+    }
+    if r.loss_breakdown_W is not None:
+        out["loss_breakdown_W"] = {k: float(v) for k, v in r.loss_breakdown_W.items()}
+    if r.contact_half_length_m is not None:
+        out["contact_half_length_m"] = float(r.contact_half_length_m)
+    if args.json:
+        print(json.dumps(out, indent=2))
+        return 0
+    print(f"model {out['model']}: Fz {fz:.1f} N, V {vk:.2f} km/h, slip {toe:g} deg, "
+          f"camber {cam:g} deg")
+    print(f"  rolling resistance  {out['rolling_resistance_N']:10.3f} N")
+    print(f"  lateral force       {out['lateral_force_N']:10.3f} N")
+    print(f"  aligning moment     {out['aligning_moment_Nm']:10.3f} N m")
+    print(f"  dissipated power    {out['loss_power_W']:10.3f} W")
+    print(f"  rolling-loss coeff. {out['rrc']:10.6f}")
+    for k, v in out.get("loss_breakdown_W", {}).items():
+        print(f"    {k:<20} {v:10.3f} W")
+    if "contact_half_length_m" in out:
+        print(f"  contact half-length {1e3 * out['contact_half_length_m']:10.1f} mm")
+    return 0
+
+
+def run_map(args) -> int:
+    from mjroll.tyre.maps import write_maps
+
+    model = _model(args)
+    for path in write_maps(model, args.out):
+        print(f"wrote {path}")
+    return 0
