@@ -134,3 +134,28 @@ def test_vertical_force_only_pushes():
     # the wrench of a force at a point: torque = r x F
     w = wrench_at_com(0.0, 0.0, -0.3, 0.0, 0.0, 100.0, 0.1, 0.0, 0.0)
     assert w == pytest.approx((0, 0, 100.0, 0.0, 10.0, 0.0))
+
+
+@pytest.mark.parametrize("sign", [1.0, -1.0])
+def test_bump_stops_hold_under_abuse_loads(sign):
+    """40 kN (8 x the static load) pushing every wheel up, or pulling it down, with the body
+    fixed: the joint ranges stop the travel, no linkage flips, the loops stay closed."""
+    model, info = load_model(fixed_body=True)
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    worst = 0.0
+    for _ in range(1500):
+        mujoco.mj_step1(model, data)
+        for c in hp.CORNERS:
+            b = info.wheel_body[c]
+            cen = data.site_xpos[info.wheel_centre_site[c]]
+            data.xfrc_applied[b] = wrench_at_com(cen[0], cen[1], 0.0, 0.0, 0.0, sign * 40e3,
+                                                 *data.xipos[b])
+        mujoco.mj_step2(model, data)
+        worst = max(worst, loop_closure_error_m(model, data))
+    assert np.all(np.isfinite(data.qpos)) and worst < 1e-3
+    for c in hp.CORNERS:
+        dz = data.site_xpos[info.wheel_centre_site[c]][2] - hp.ride_height_wheel_centre_m(c)
+        assert 0.10 < sign * dz < 0.18  # well past the +-80 mm analysed, then stopped
+        toe, camber = (math.degrees(v) for v in measure_alignment(data, info)[c])
+        assert abs(toe) < 3.0 and abs(camber) < 6.0

@@ -1,5 +1,5 @@
-"""Closed-form-free, MuJoCo-free kinematics of one suspension corner: the loop-closure
-equations of the hardpoints, solved by Newton's method in numpy.
+"""MuJoCo-free kinematics of one suspension corner: the loop-closure equations of the
+hardpoints, solved by Newton's method in numpy.
 
 This is the independent reference for the MuJoCo model: ``build.py`` uses it to size the
 springs and dampers through the motion ratio, and the tests compare MuJoCo's linkage with

@@ -63,7 +63,7 @@ class ModelInfo:
     damper_tendon: dict = field(default_factory=dict)
     equality_ids: tuple = ()
     rack_joint: int = -1
-    road_z_m: float = -hp.CG_HEIGHT_M  # in the chassis/world frame of suv.xml
+    road_z_m: float = 0.0  # world frame (the chassis body starts at z = h above it)
     wheel_radius_m: float = hp.TYRE_UNLOADED_RADIUS_M
 
 
