@@ -73,6 +73,14 @@ def test_wheel_rate_and_ride_load_from_static_balance():
         assert f[2] == pytest.approx(hp.static_wheel_load_N(c), rel=0.005)
 
 
+def test_wheel_damping_at_ride_height(sweep):
+    """Damper force at the contact point over wheel speed, at ride height: paper Table 2
+    (4 500 / 3 500 N s/m) within 3 %, through the dampers' motion ratio."""
+    for c in hp.CORNERS:
+        want = hp.WHEEL_DAMPING_NSPM[hp.axle_of(c)]
+        assert sweep["ride"][c]["wheel_damping_Nspm"] == pytest.approx(want, rel=0.03)
+
+
 def _settled_centre_z(model, data, info, forces):
     """Push each wheel up at its contact point with a constant vertical force (body fixed),
     simulate to rest, return the wheel-centre heights."""

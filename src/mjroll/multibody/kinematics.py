@@ -119,6 +119,36 @@ class TravelSolver:
             raise RuntimeError(f"static balance not solvable (residual {resid:.3g} N)")
         return {c: float(x[jeq.shape[0] + i]) for i, c in enumerate(hp.CORNERS)}
 
+    def wheel_damping(self, speed_mps: float = 0.01) -> dict[str, float]:
+        """Wheel damping [N s/m] per corner at the current pose: the extra static-balance
+        contact force when every wheel centre moves up at ``speed_mps`` (a velocity that
+        satisfies the loop closures), over that speed."""
+        m, d, info = self.model, self.data, self.info
+        f0 = self.wheel_forces()
+        mujoco.mj_forward(m, d)
+        jeq, _ = _equality_rows(m, d)
+        jz = []
+        for c in hp.CORNERS:
+            mujoco.mj_jacSite(m, d, self._jac, None, info.spindle_site[c])
+            jz.append(self._jac[2].copy())
+        jac = np.vstack([jeq, np.array(jz)])
+        rhs = np.concatenate([np.zeros(jeq.shape[0]), np.full(len(jz), speed_mps)])
+        qvel = np.linalg.lstsq(jac, rhs, rcond=None)[0]
+        try:
+            d.qvel[:] = qvel
+            mujoco.mj_forward(m, d)
+            cols = [jeq.T]
+            for c in hp.CORNERS:
+                g = self.contact(c)
+                mujoco.mj_jac(m, d, self._jac, None, np.array([g.px, g.py, g.pz]),
+                              info.wheel_body[c])
+                cols.append(self._jac[2][:, None].copy())
+            x = np.linalg.lstsq(np.hstack(cols), d.qfrc_bias - d.qfrc_passive, rcond=None)[0]
+        finally:
+            d.qvel[:] = 0.0
+        return {c: (float(x[jeq.shape[0] + i]) - f0[c]) / speed_mps
+                for i, c in enumerate(hp.CORNERS)}
+
     def corner_state(self, corner: str) -> dict[str, float]:
         d, info = self.data, self.info
         toe, camber = measure_toe_camber(d, info, corner)
@@ -164,8 +194,8 @@ def parallel_travel(alignment: Alignment | None = None, travel_m: float = 0.08,
     Returns ``{"travel_m": array, "corners": {corner: {quantity: array}}, "ride": {corner:
     {name: float}}}`` with the quantities of the module docstring, ``*_rad`` angles,
     ``half_track_change_m``, ``wc_x_shift_m``, ``motion_ratio``, ``damper_motion_ratio``,
-    ``wheel_force_N``, ``wheel_rate_Npm``; ``ride`` holds the ride-height values and the
-    bump steer and camber gain (slopes at ride height, rad/m).
+    ``wheel_force_N``, ``wheel_rate_Npm``; ``ride`` holds the ride-height values (with
+    ``wheel_damping_Nspm``) and the bump steer and camber gain (slopes at ride height, rad/m).
     """
     if not (0.0 < travel_m <= MAX_TRAVEL_M):
         raise InputError(f"{travel_m * 1e3:g} mm is outside 0..{MAX_TRAVEL_M * 1e3:g} mm",
@@ -184,6 +214,9 @@ def parallel_travel(alignment: Alignment | None = None, travel_m: float = 0.08,
             for c in hp.CORNERS:
                 st[c]["wheel_force_N"] = f[c]
             rows[i] = st
+    solver.data.qpos[:] = start
+    solver.solve({c: 0.0 for c in hp.CORNERS})
+    damping = solver.wheel_damping()
     corners = {}
     for c in hp.CORNERS:
         s = hp.side_sign(c)
@@ -207,6 +240,7 @@ def parallel_travel(alignment: Alignment | None = None, travel_m: float = 0.08,
             "damper_motion_ratio": float(q["damper_motion_ratio"][n]),
             "wheel_rate_Npm": float(q["wheel_rate_Npm"][n]),
             "wheel_force_N": float(q["wheel_force_N"][n]),
+            "wheel_damping_Nspm": damping[c],
         }
         r.update(ride_height_geometry(c, q["cp_x_m"][n], q["cp_y_m"][n]))
         ride[c] = r
@@ -243,6 +277,7 @@ def kinematics_report(alignment: Alignment | None = None, travel_m: float = 0.08
             "trail_mm": r["trail_m"] * 1e3, "scrub_radius_mm": r["scrub_radius_m"] * 1e3,
             "motion_ratio": r["motion_ratio"], "damper_motion_ratio": r["damper_motion_ratio"],
             "wheel_rate_N_per_m": r["wheel_rate_Npm"], "wheel_force_N": r["wheel_force_N"],
+            "wheel_damping_N_s_per_m": r["wheel_damping_Nspm"],
         }
     al = alignment or Alignment()
     res["summary"] = {
