@@ -156,3 +156,28 @@ def test_multibody_model_through_run_cycle():
     assert set(required_columns()) <= set(res.timeseries.columns)
     # zero alignment, constant RRC: the loss is the conventional one to the distance driven
     assert s["rolling_loss_rel_diff"] == pytest.approx(0.0, abs=5e-3)
+
+
+def test_exemplary_cycle_is_eudc_then_first_ece15():
+    from mjroll.multibody.alignment_figure import exemplary_cycle
+
+    c = exemplary_cycle()
+    # EUDC 6 954.9 m + ECE-15 1 014.6 m (cycles/SOURCES.md), 400 s + 195 s (+1 s joint)
+    assert c.distance_m == pytest.approx(6954.9 + 1014.6, abs=1.0)
+    assert c.duration_s == pytest.approx(596.0)
+    assert c.speed_mps.max() * 3.6 == pytest.approx(120.0)
+
+
+def test_run_plot_writes_fig3_for_multibody(tmp_path):
+    from mjroll.cli import main
+
+    cyc = tmp_path / "c.csv"
+    cyc.write_text("time_s,speed_kmh\n0,0\n2,0\n8,25\n12,0\n13,0\n")
+    out = tmp_path / "o"
+    assert main(["run", str(cyc), "--model", "multibody", "--tyre-model", "constant",
+                 "--out", str(out), "--plot", "--quiet"]) == 0
+    assert (out / "fig03_dynamic_alignment.png").stat().st_size > 10_000
+    import pandas as pd
+    ts = pd.read_parquet(out / "timeseries.parquet")
+    # dynamic toe and camber: they move while the car accelerates and brakes
+    assert ts["camber_FL_deg"].max() - ts["camber_FL_deg"].min() > 0.05

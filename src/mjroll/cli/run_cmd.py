@@ -116,6 +116,8 @@ def run(args) -> int:
     if args.plot:
         from mjroll.figures import run_figures
         figs = run_figures(result, out)
+        from mjroll.multibody.alignment_figure import write_dynamic_alignment_figure
+        figs += write_dynamic_alignment_figure(result, out)  # Fig. 3, multibody runs only
     s = result.summary
     if args.json:
         print(json.dumps(s, indent=2))
