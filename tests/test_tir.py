@@ -129,3 +129,17 @@ def test_shipped_tir_fits_the_ebm_at_static_loads():
     r2 = mf.evaluate(5043.0, 20.0, -a, -0.02)
     assert r2.lateral_force_N == pytest.approx(-r1.lateral_force_N, rel=1e-12)
     assert mf.evaluate(5043.0, 20.0, 0.0, 0.02).lateral_force_N > 0
+
+
+def test_mf61_fast_path_equals_vectorised():
+    m = get_model("mf61")
+    f = m.fast()
+    rng = np.random.default_rng(3)
+    for fz, v, a, g in zip(rng.uniform(500, 12000, 50), rng.uniform(0, 40, 50),
+                           rng.uniform(-0.1, 0.1, 50), rng.uniform(-0.06, 0.06, 50)):
+        r = m.evaluate(fz, v, a, g)
+        out = f(fz, v, a, g)
+        assert out[0] == pytest.approx(float(r.rolling_resistance_N), rel=1e-10)
+        assert out[1] == pytest.approx(float(r.lateral_force_N), rel=1e-10, abs=1e-9)
+        assert out[2] == pytest.approx(float(r.aligning_moment_Nm), rel=1e-10, abs=1e-9)
+        assert out[3] == pytest.approx(float(r.loss_power_W), rel=1e-10, abs=1e-9)

@@ -133,15 +133,24 @@ class EBMTable:
         ug = np.clip((gg - self.gamma_nodes[0]) / grid.gamma_step_rad, 0.0, ng - 1.0)
         k = np.minimum(np.floor(ug).astype(int), ng - 2)
         tg = ug - k
-        lat = self.lat
-        acc = np.zeros((fz.size, 9))
-        drag_cols = np.array([False, False, False, False, True, True, False, False, True])
+        if not hasattr(self, "_cols"):
+            flat = self.lat.reshape(-1, 9).T
+            # force columns interpolate linearly in alpha, drag columns in alpha^2
+            self._cols = (np.ascontiguousarray(flat[[0, 1, 2, 3, 6, 7]]),
+                          np.ascontiguousarray(flat[[4, 5, 8]]))
+        lin_t, sq_t = self._cols
+        base = (i * na + j) * ng + k
+        acc_l = np.zeros((6, fz.size))
+        acc_s = np.zeros((3, fz.size))
         for di, wi in ((0, 1 - tf), (1, tf)):
             for dj, wj, wj2 in ((0, 1 - ta, 1 - ta2), (1, ta, ta2)):
+                wij, wij2 = wi * wj, wi * wj2
                 for dk, wk in ((0, 1 - tg), (1, tg)):
-                    node = lat[i + di, j + dj, k + dk]
-                    acc += np.where(drag_cols, (wi * wj2 * wk)[:, None],
-                                    (wi * wj * wk)[:, None]) * node
+                    idx = base + (di * na + dj) * ng + dk
+                    acc_l += (wij * wk) * np.take(lin_t, idx, axis=1)
+                    acc_s += (wij2 * wk) * np.take(sq_t, idx, axis=1)
+        acc = np.stack([acc_l[0], acc_l[1], acc_l[2], acc_l[3], acc_s[0], acc_s[1], acc_l[4],
+                        acc_l[5], acc_s[2]], axis=1)
         nh = self.vert.shape[1]
         uh = np.clip(np.abs(g) / grid.gamma_step_rad, 0.0, nh - 1.0)
         kh = np.minimum(np.floor(uh).astype(int), nh - 2)
@@ -244,10 +253,14 @@ class EBMTable:
                   + w100 * c100[2] + w101 * c101[2] + w110 * c110[2] + w111 * c111[2])
             m1 = (w000 * c000[3] + w001 * c001[3] + w010 * c010[3] + w011 * c011[3]
                   + w100 * c100[3] + w101 * c101[3] + w110 * c110[3] + w111 * c111[3])
-            f2 = (w000 * c000[6] + w001 * c001[6] + w010 * c010[6] + w011 * c011[6]
-                  + w100 * c100[6] + w101 * c101[6] + w110 * c110[6] + w111 * c111[6])
-            m2 = (w000 * c000[7] + w001 * c001[7] + w010 * c010[7] + w011 * c011[7]
-                  + w100 * c100[7] + w101 * c101[7] + w110 * c110[7] + w111 * c111[7])
+            # standstill-ramp terms only where the ramp is not complete (V < ~2 m/s)
+            s = tanh(sp * inv_ramp)
+            if s < 1.0:
+                r = 1.0 - s
+                f0 += r * (w000 * c000[6] + w001 * c001[6] + w010 * c010[6] + w011 * c011[6]
+                           + w100 * c100[6] + w101 * c101[6] + w110 * c110[6] + w111 * c111[6])
+                m0 += r * (w000 * c000[7] + w001 * c001[7] + w010 * c010[7] + w011 * c011[7]
+                           + w100 * c100[7] + w101 * c101[7] + w110 * c110[7] + w111 * c111[7])
             w00, w01, w10, w11 = uf * (1.0 - ta2), uf * ta2, tf * (1.0 - ta2), tf * ta2
             w000, w001 = w00 * ug, w00 * tg
             w010, w011 = w01 * ug, w01 * tg
@@ -257,8 +270,9 @@ class EBMTable:
                   + w100 * c100[4] + w101 * c101[4] + w110 * c110[4] + w111 * c111[4])
             d1 = (w000 * c000[5] + w001 * c001[5] + w010 * c010[5] + w011 * c011[5]
                   + w100 * c100[5] + w101 * c101[5] + w110 * c110[5] + w111 * c111[5])
-            d2 = (w000 * c000[8] + w001 * c001[8] + w010 * c010[8] + w011 * c011[8]
-                  + w100 * c100[8] + w101 * c101[8] + w110 * c110[8] + w111 * c111[8])
+            if s < 1.0:
+                d0 += r * (w000 * c000[8] + w001 * c001[8] + w010 * c010[8] + w011 * c011[8]
+                           + w100 * c100[8] + w101 * c101[8] + w110 * c110[8] + w111 * c111[8])
             u = (gg if gg >= 0.0 else -gg) * inv_g
             if u > h_last:
                 u = h_last
@@ -271,21 +285,18 @@ class EBMTable:
             v00, v01, v10, v11 = uf * (1.0 - th), uf * th, tf * (1.0 - th), tf * th
             if sp > 0.0:
                 vx = sp * cos(aa)
-                s = tanh(sp * inv_ramp)
-                frr = (s * (v00 * e00[0] + v01 * e01[0] + v10 * e10[0]
-                                              + v11 * e11[0])
+                frr = (s * (v00 * e00[0] + v01 * e01[0] + v10 * e10[0] + v11 * e11[0])
                        + vx * (v00 * e00[1] + v01 * e01[1] + v10 * e10[1] + v11 * e11[1]
                                + vx * (v00 * e00[2] + v01 * e01[2] + v10 * e10[2]
                                        + v11 * e11[2])))
                 if frr < 0.0:
                     frr = 0.0
-                loss = frr * vx + sp * (d0 + d1 * sp + (1.0 - s) * d2)
+                loss = frr * vx + sp * (d0 + d1 * sp)
                 if loss < 0.0:
                     loss = 0.0
             else:
-                s = frr = loss = 0.0
-            s = 1.0 - s
-            return frr, sgn * (f0 + f1 * sp + s * f2), sgn * (m0 + m1 * sp + s * m2), loss
+                frr = loss = 0.0
+            return frr, sgn * (f0 + f1 * sp), sgn * (m0 + m1 * sp), loss
 
         return fast_ebm
 

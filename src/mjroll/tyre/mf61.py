@@ -206,28 +206,84 @@ class MF61Model(TyreModel):
                                             "side_slip": slip_W})
 
     def fast(self):
-        """Plain-float path: the rolling-resistance formula in floats; with lateral
-        coefficients, the vectorised formula on one point (slower, ~30 us)."""
+        """Plain-float path: the same equations as :meth:`evaluate` with ``math``."""
         q1, q2, q3, q4, q5, q6, q7, q8 = self.qsy
         r_fz0, inv_fz0, inv_v0 = self.fz0_N, 1.0 / self.fz0_N, 1.0 / self.v0_mps
         pfac = (self.p_Pa / self.p0_Pa) ** q8 if self.form == "mf61" else 1.0
         lmy, inv_ramp, mf6 = self.lmy, 1.0 / self.v_ramp_mps, self.form == "mf61"
         lateral = self.has_lateral
-        tanh, cos = math.tanh, math.cos
-        evaluate = self.evaluate
+        tanh, cos, sin, tan, atan = math.tanh, math.cos, math.sin, math.tan, math.atan
+        isfinite = math.isfinite
+        c = self.coeffs
+        k = lambda name: float(c.get(name, 1.0 if name.startswith("L") else 0.0))  # noqa: E731
+        fz0p = self.fz0_N * k("LFZO")
+        dpi = (self.p_Pa - self.p0_Pa) / self.p0_Pa
+        kya_c = k("PKY1") * fz0p * (1 + k("PPY1") * dpi) * k("LKY")
+        pky2, pky3, pky4, pky5 = k("PKY2"), k("PKY3"), k("PKY4"), k("PKY5")
+        kya_p = (1 + k("PPY2") * dpi) * fz0p
+        pky6, pky7, kyg_c = k("PKY6"), k("PKY7"), (1 + k("PPY5") * dpi) * k("LKYC")
+        pvy1, pvy2, pvy3, pvy4 = k("PVY1"), k("PVY2"), k("PVY3"), k("PVY4")
+        lkyc, lmuy, lvy, lhy = k("LKYC"), k("LMUY"), k("LVY"), k("LHY")
+        phy1, phy2, cy = k("PHY1"), k("PHY2"), k("PCY1") * k("LCY")
+        pdy1, pdy2, pdy3 = k("PDY1"), k("PDY2"), k("PDY3")
+        mu_p = (1 + k("PPY3") * dpi + k("PPY4") * dpi ** 2) * lmuy
+        pey1, pey2, pey3, pey4, pey5, ley = (k("PEY1"), k("PEY2"), k("PEY3"), k("PEY4"),
+                                             k("PEY5"), k("LEY"))
+        trail = c.get("QDZ1") is not None
+        qhz = (k("QHZ1"), k("QHZ2"), k("QHZ3"), k("QHZ4"))
+        qbz = (k("QBZ1"), k("QBZ2"), k("QBZ3"), k("QBZ5"), k("QBZ6"))
+        bt_s = k("LKY") / lmuy
+        qcz1 = k("QCZ1")
+        qdz = (k("QDZ1"), k("QDZ2"), k("QDZ3"), k("QDZ4"))
+        dt_c = self.r0_m / fz0p * (1 - k("PPZ1") * dpi) * k("LTR")
+        qez = (k("QEZ1"), k("QEZ2"), k("QEZ3"), k("QEZ4"), k("QEZ5"))
+        two_pi = 2.0 / math.pi
+
+        def lateral_mf(fz, a, g):
+            # MF (ISO) angles: a = atan(Vcy/Vcx), g = inclination; see mf61_lateral
+            gs = sin(g)
+            dfz = (fz - fz0p) / fz0p
+            ags = gs if gs >= 0.0 else -gs
+            kya = (kya_c * (1 - pky3 * ags)
+                   * sin(pky4 * atan(fz / ((pky2 + pky5 * gs * gs) * kya_p))))
+            kya_safe = kya if (kya >= EPS or kya <= -EPS) else EPS
+            kyg0 = fz * (pky6 + pky7 * dfz) * kyg_c
+            svyg = fz * (pvy3 + pvy4 * dfz) * gs * lkyc * lmuy
+            svy = fz * (pvy1 + pvy2 * dfz) * lvy * lmuy + svyg
+            shy = (phy1 + phy2 * dfz) * lhy + (kyg0 * gs - svyg) / kya_safe
+            ta = tan(a)
+            ay = ta + shy
+            dy = (pdy1 + pdy2 * dfz) * mu_p * (1 - pdy3 * gs * gs) * fz
+            sg = 1.0 if ay > 0 else (-1.0 if ay < 0 else 0.0)
+            ey = (pey1 + pey2 * dfz) * (1 + pey5 * gs * gs - (pey3 + pey4 * gs) * sg) * ley
+            if ey > 1.0:
+                ey = 1.0
+            cd = cy * dy
+            by = kya / (cd + (EPS if cd >= 0 else -EPS))
+            bx = by * ay
+            fy0 = dy * sin(cy * atan(bx - ey * (bx - atan(bx)))) + svy
+            if not trail:
+                return fy0, 0.0
+            at = ta + qhz[0] + qhz[1] * dfz + (qhz[2] + qhz[3] * dfz) * gs
+            bt = ((qbz[0] + qbz[1] * dfz + qbz[2] * dfz * dfz)
+                  * (1 + qbz[3] * ags + qbz[4] * gs * gs) * bt_s)
+            dt = fz * dt_c * (qdz[0] + qdz[1] * dfz) * (1 + qdz[2] * ags + qdz[3] * gs * gs)
+            et = ((qez[0] + qez[1] * dfz + qez[2] * dfz * dfz)
+                  * (1 + (qez[3] + qez[4] * gs) * two_pi * atan(bt * qcz1 * at)))
+            if et > 1.0:
+                et = 1.0
+            btx = bt * at
+            t0 = dt * cos(qcz1 * atan(btx - et * (btx - atan(btx)))) * cos(a)
+            return fy0, -t0 * (fy0 - svy)
 
         def fast_mf61(fz_N, speed_mps, slip_angle_rad=0.0, camber_rad=0.0):
             if not (fz_N > 0.0):
                 if fz_N != fz_N:
                     raise InputError("not a finite number (NaN)", source="fz_N")
                 return 0.0, 0.0, 0.0, 0.0
-            if not (math.isfinite(speed_mps) and math.isfinite(slip_angle_rad)
-                    and math.isfinite(camber_rad) and math.isfinite(fz_N)):
+            if not (isfinite(speed_mps) and isfinite(slip_angle_rad) and isfinite(camber_rad)
+                    and isfinite(fz_N)):
                 raise InputError("tyre input not finite", source="mf61.fast")
-            if lateral:
-                r = evaluate(fz_N, speed_mps, slip_angle_rad, camber_rad)
-                return (float(r.rolling_resistance_N), float(r.lateral_force_N),
-                        float(r.aligning_moment_Nm), float(r.loss_power_W))
             sp = speed_mps if speed_mps >= 0.0 else -speed_mps
             vr = sp * inv_v0
             if mf6:
@@ -237,7 +293,12 @@ class MF61Model(TyreModel):
             else:
                 frr = fz_N * lmy * (q1 + q3 * vr + q4 * vr ** 4)
             frr *= tanh(sp * inv_ramp)
-            return frr, 0.0, 0.0, frr * sp * cos(slip_angle_rad)
+            if lateral:
+                fy, mz = lateral_mf(fz_N, -slip_angle_rad, -camber_rad)
+            else:
+                fy = mz = 0.0
+            loss = frr * sp * cos(slip_angle_rad) + fy * sp * sin(slip_angle_rad)
+            return frr, fy, mz, (loss if loss > 0.0 else 0.0)
 
         return fast_mf61
 
