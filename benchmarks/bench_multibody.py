@@ -44,9 +44,24 @@ def bare_loop_s(n_steps: int, dt: float) -> float:
     return time.perf_counter() - t0
 
 
-def one(cycle: str, dt: float, tyre: str):
+def python_loop_s(n_steps: int, dt: float) -> float:
+    """The same steps as a Python loop calling mj_step once per step (no other work)."""
+    model, _ = load_model()
+    model.opt.timestep = dt
+    data = mujoco.MjData(model)
+    t0 = time.perf_counter()
+    step = mujoco.mj_step
+    for k in range(n_steps):
+        if k % 2000 == 0:
+            mujoco.mj_resetData(model, data)
+        step(model, data)
+    return time.perf_counter() - t0
+
+
+def one(cycle: str, dt: float, tyre: str, every: int = 1):
     cyc = load_cycle(cycle)
-    res = run_cycle(cyc, "multibody", tyre_model=tyre, options={"timestep_s": dt})
+    res = run_cycle(cyc, "multibody", tyre_model=tyre,
+                    options={"timestep_s": dt, "tyre_eval_every": every})
     return cyc, res.summary
 
 
@@ -56,19 +71,24 @@ def main():
     ap.add_argument("--dt", type=float, default=0.004)
     ap.add_argument("--tyre", default="ebm")
     ap.add_argument("--halving", action="store_true")
+    ap.add_argument("--tyre-every", type=int, default=1)
     ap.add_argument("--all-cycles", action="store_true")
     a = ap.parse_args()
     cycles = ["nedc", "ftp75", "hwfet", "wltc", "us06"] if a.all_cycles else [a.cycle]
     for name in cycles:
-        cyc, s = one(name, a.dt, a.tyre)
+        cyc, s = one(name, a.dt, a.tyre, a.tyre_every)
         sim_wall = s["duration_s"] / s["real_time_factor"]
         n_steps = int(round((cyc.duration_s + 1.5) / a.dt))
         bare = bare_loop_s(n_steps, a.dt)
+        pyloop = python_loop_s(n_steps, a.dt)
         print(f"{name}: {cyc.duration_s:.0f} s at dt = {a.dt * 1000:.1f} ms "
-              f"({s['integrator']}, {s['solver']}), tyre {a.tyre}")
+              f"({s['integrator']}, {s['solver']}), tyre {a.tyre} evaluated every "
+              f"{a.tyre_every} step(s)")
         print(f"  real-time factor      {s['real_time_factor']:.1f}")
         print(f"  loop wall time        {sim_wall:.1f} s; bare mj_step loop {bare:.1f} s; "
               f"overhead ratio {sim_wall / bare:.2f}")
+        print(f"  python mj_step loop   {pyloop:.1f} s; overhead ratio against it "
+              f"{sim_wall / pyloop:.2f}")
         print(f"  tracking              max {s['speed_error_max_kmh']:.3f} km/h, "
               f"rms {s['speed_error_rms_kmh']:.4f} km/h")
         print(f"  loop closure max      {s['loop_closure_max_m'] * 1000:.4f} mm")
@@ -77,7 +97,7 @@ def main():
               f"(conventional {s['rolling_loss_conventional_J'] / 1000:.3f} kJ, "
               f"{s['rolling_loss_rel_diff'] * 100:+.3f} %)")
         if a.halving:
-            _, s2 = one(name, a.dt / 2, a.tyre)
+            _, s2 = one(name, a.dt / 2, a.tyre, a.tyre_every)
             rel = (s2["rolling_loss_J"] - s["rolling_loss_J"]) / s["rolling_loss_J"]
             print(f"  dt halved to {a.dt * 500:.1f} ms: rolling loss {s2['rolling_loss_J'] / 1000:.3f} kJ, "
                   f"change {rel * 100:+.4f} % (target < 0.2 %); closure "

@@ -53,6 +53,8 @@ class SimOptions:
     t_start_s, t_end_s : the part of the trace to drive (None: all of it).
     road_z_m : height of the flat road (None: the model's plane geom, else 0).
     drag_coeff_Ns2pm2 : rho cd A / 2 of the aerodynamic drag (0 = off), N s^2/m^2.
+    tyre_eval_every : evaluate the tyre model's fast path every k steps per wheel
+        (staggered, outputs held per unit load in between); 1 = every step.
     """
 
     timestep_s: float | None = None
@@ -66,6 +68,7 @@ class SimOptions:
     t_end_s: float | None = None
     road_z_m: float | None = None
     drag_coeff_Ns2pm2: float = 0.0
+    tyre_eval_every: int = 1
 
     def __post_init__(self):
         for name in ("output_rate_hz", "control_rate_hz", "loop_closure_bound_m",
@@ -191,7 +194,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     chassis, wheels = find_vehicle_parts(model)
     mujoco.mj_forward(model, data)
     road = _road_height(model) if opt.road_z_m is None else float(opt.road_z_m)
-    tyres = TyreSet(model, data, wheels, chassis, tyre_fast, tyre_params, road_z_m=road)
+    tyres = TyreSet(model, data, wheels, chassis, tyre_fast, tyre_params, road_z_m=road,
+                    eval_every=opt.tyre_eval_every)
     driver = Driver(trace, driver_params)
     drive_share = driver_params.drive_shares()
     brake_share = driver_params.brake_shares()
@@ -431,6 +435,7 @@ class _Recorder:
 
 # --------------------------------------------------------------------------------------------
 DEFAULT_TIMESTEP_S = 0.004  # see docs/multibody_sim.md: halving it changes the loss < 0.01 %
+DEFAULT_TYRE_EVAL_EVERY = 1
 
 
 def simulate(cycle, vehicle, tyre, alignment, options=None):
@@ -481,7 +486,8 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
                     output_rate_hz=float(options.get("rate_hz") or 10.0),
                     settle_s=float(options.get("settle_s", 1.5)),
                     loop_closure_bound_m=float(options.get("loop_closure_bound_m", 1e-3)),
-                    road_z_m=road_z, drag_coeff_Ns2pm2=drag)
+                    road_z_m=road_z, drag_coeff_Ns2pm2=drag,
+                    tyre_eval_every=int(options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)))
     run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
                          options=so, progress=options.get("progress"))
     s = run.series

@@ -113,9 +113,16 @@ class TyreSet:
     """
 
     def __init__(self, model, data, wheels, chassis_body_id, fast, params=None,
-                 road_z_m: float = 0.0):
+                 road_z_m: float = 0.0, eval_every: int = 1):
         self.params = params or TyreElementParams()
         self.fast = fast
+        # Multi-rate option: the tyre model (fast path) is evaluated for each wheel every
+        # ``eval_every`` steps, the wheels staggered; in between its outputs are held per
+        # unit load (and per unit speed for the loss) and scaled with the current load and
+        # speed. The element's own stiff parts (radial spring, slip states) run every step.
+        self.eval_every = max(1, int(eval_every))
+        self._count = 0
+        self._hold = [(0.0, 0.0, 0.0, 0.0)] * len(wheels)
         # a loss-only tyre model (no lateral force) still needs a cornering force to keep
         # the car on its line: then a linear C_alpha(F_z) is used for F_y (no loss of its own
         # in the model's loss; the slip power still shows in the energy audit)
@@ -220,6 +227,11 @@ class TyreSet:
         wc0, wc1, wc2 = self._chassis_cvel[0:3].tolist()
         rt0 = rt1 = rt2 = 0.0   # drive reaction torque on the chassis
         drive = self.drive_torque_Nm
+        every = self.eval_every
+        count = self._count
+        hold = self._hold
+        if dt > 0.0:
+            self._count = count + 1
         for i in range(self.n):
             c0, c1, c2 = self._xanchor[i].tolist()
             s0, s1, s2 = self._xaxis[i].tolist()
@@ -302,7 +314,18 @@ class TyreSet:
             alpha = math.atan(uy / sy)
             sg = -(d0 * -xt1 + d1 * xt0)         # -d . y_t
             gamma = math.asin(sg if sg < 1.0 else 1.0)
-            frr, fy, mz, loss = fast(fz, aVx, alpha, gamma)
+            if every == 1 or (count + i) % every == 0:
+                frr, fy, mz, loss = fast(fz, aVx, alpha, gamma)
+                if every > 1:
+                    ifz = 1.0 / fz if fz > 0.0 else 0.0
+                    hold[i] = (frr * ifz, fy * ifz, mz * ifz,
+                               loss * ifz / aVx if aVx > 1e-6 else 0.0)
+            else:
+                h0, h1, h2, h3 = hold[i]
+                frr = h0 * fz
+                fy = h1 * fz
+                mz = h2 * fz
+                loss = h3 * fz * aVx
             if self.linear_lateral:
                 fy = p.cornering_stiffness_per_N * fz * alpha
             fy -= cly * lowf * vsy
