@@ -101,6 +101,6 @@ def run_map(args) -> int:
     from mjroll.tyre.maps import write_maps
 
     model = _model(args)
-    for path in write_maps(model, args.out):
+    for path in write_maps(args.out, model):
         print(f"wrote {path}")
     return 0

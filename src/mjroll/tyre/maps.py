@@ -99,10 +99,15 @@ def plot_fig6(d: pd.DataFrame, title: str):
     return fig
 
 
-def write_maps(model, out_dir) -> list[Path]:
-    """Write fig5.png, fig6.png and their CSV data into ``out_dir``; return the paths."""
+def write_maps(out_dir, model=None) -> list[Path]:
+    """Write fig5.png, fig6.png and their CSV data into ``out_dir`` for ``model`` (a tyre
+    model; default the ``ebm``); return the paths."""
     import matplotlib.pyplot as plt
 
+    if model is None:
+        from mjroll.tyre import get_model
+
+        model = get_model("ebm")
     out = Path(out_dir)
     a, b = fig5_data(model)
     d = fig6_data(model)
