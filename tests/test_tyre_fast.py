@@ -1,6 +1,8 @@
 """The EBM fast path (table) against the full marching solver over the operating range."""
 
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -70,3 +72,21 @@ def test_fast_edges(model):
         f(5000.0, 10.0, math.nan, 0.0)
     # reverse rolling: same loss, rolling resistance still >= 0
     assert f(5000.0, -10.0, 0.0, 0.0)[3] == pytest.approx(f(5000.0, 10.0, 0.0, 0.0)[3])
+
+
+def test_table_breakdown_contact_and_disk_cache(model):
+    fz, v, a, g = operating_points(60, seed=11)
+    full = model.evaluate(fz, v, a, g)
+    tab = model.evaluate_fast(fz, v, a, g)
+    np.testing.assert_allclose(sum(tab.loss_breakdown_W.values()), tab.loss_power_W, rtol=1e-12)
+    fb = full.loss_breakdown_W
+    on = v > 1.0
+    np.testing.assert_allclose(tab.loss_breakdown_W["hysteresis"][on], fb["hysteresis"][on],
+                               rtol=0.005)
+    np.testing.assert_allclose(tab.contact_half_length_m, full.contact_half_length_m, rtol=0.01)
+    # the fixture's build wrote the table to its cache dir; a new build reads it back
+    files = list(Path(os.environ["MJROLL_CACHE_DIR"]).glob("ebm_table_*.npz"))
+    assert len(files) == 1
+    fastmod._CACHE.clear()
+    again = fastmod.EBMTable.build(model).evaluate(fz, v, a, g)
+    np.testing.assert_array_equal(again.loss_power_W, tab.loss_power_W)

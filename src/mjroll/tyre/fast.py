@@ -8,7 +8,8 @@ nodes of (Fz, |alpha|, gamma):
 * lateral part: F_y = F0 + F1 V, M_z = M0 + M1 V, lateral drag D = D0 + D1 V (lateral
   dissipation / V) through two speeds V1, V2, plus D2 (1 - s(V)) for the standstill ramp;
 * vertical part at nodes of (Fz, |gamma|): hysteresis F_rr part H (rate independent, scaled
-  by the standstill ramp s(V) = tanh(V / v_ramp)) and the viscous part V_x (R1 + R2 V_x).
+  by the standstill ramp s(V) = tanh(V / v_ramp)), the viscous part V_x (R1 + R2 V_x) and
+  the contact half-length (longest line).
 
 Then F_rr = s H + V_x (R1 + R2 V_x), loss = F_rr V_x + V (D + (1 - s) D2), with V_x = V cos(alpha) and the odd
 symmetry F_y(-alpha, -gamma) = -F_y(alpha, gamma) (only alpha >= 0 is stored). Trilinear
@@ -55,7 +56,7 @@ class EBMTable:
         self.grid = grid
         self.fz_nodes, self.alpha_nodes, self.gamma_nodes = fz_nodes, alpha_nodes, gamma_nodes
         self.lat = lat            # (nfz, na, ng, 9): F0, F1, M0, M1, D0, D1, F2, M2, D2
-        self.vert = vert          # (nfz, ng_half, 3): H, R0, R1 over |gamma| nodes
+        self.vert = vert          # (nfz, ng_half, 4): H, R1, R2, half-length over |gamma|
         self.v_ramp_mps = v_ramp_mps
 
     @classmethod
@@ -105,7 +106,7 @@ class EBMTable:
         q1 = (s1["vertical_damping"] + s1["vertical_release"]) / v1 ** 2
         q2 = (s2["vertical_damping"] + s2["vertical_release"]) / v2 ** 2
         rr1, rr2 = lin(q1, q2)
-        vert = np.stack([h, rr1, rr2], axis=-1)
+        vert = np.stack([h, rr1, rr2, s1["half_length_m"]], axis=-1)
         table = cls(grid, fz, al, ga, lat, vert, p.v_ramp_mps)
         _CACHE[key] = table
         _save_disk(key, table)
@@ -155,22 +156,29 @@ class EBMTable:
         uh = np.clip(np.abs(g) / grid.gamma_step_rad, 0.0, nh - 1.0)
         kh = np.minimum(np.floor(uh).astype(int), nh - 2)
         th = uh - kh
-        vert = np.zeros((fz.size, 3))
+        vert = np.zeros((fz.size, 4))
         for di, wi in ((0, 1 - tf), (1, tf)):
             for dk, wk in ((0, 1 - th), (1, th)):
                 vert += (wi * wk)[:, None] * self.vert[i + di, kh + dk]
         vx = sp * np.cos(a)
         s = np.tanh(sp / self.v_ramp_mps)
-        frr = np.maximum(s * vert[:, 0] + vx * (vert[:, 1] + vert[:, 2] * vx), 0.0)
-        frr = np.where(sp > 0, frr, 0.0)
+        hyst = s * vert[:, 0]
+        visc = vx * (vert[:, 1] + vert[:, 2] * vx)
+        frr = np.where(sp > 0, np.maximum(hyst + visc, 0.0), 0.0)
         fy = sgn * (acc[:, 0] + acc[:, 1] * sp + (1.0 - s) * acc[:, 6])
         mz = sgn * (acc[:, 2] + acc[:, 3] * sp + (1.0 - s) * acc[:, 7])
         loss = np.maximum(frr * vx + sp * (acc[:, 4] + acc[:, 5] * sp + (1.0 - s) * acc[:, 8]),
                           0.0)
         on = fz > 0
-        frr, fy, mz, loss = (np.where(on, q, 0.0).reshape(shape) for q in (frr, fy, mz, loss))
+        hyst_W, visc_W = hyst * vx, visc * vx
+        parts = {"hysteresis": hyst_W, "vertical_damping": visc_W,
+                 "lateral": loss - hyst_W - visc_W}
+        frr, fy, mz, loss, half = (np.where(on, q, 0.0).reshape(shape)
+                                   for q in (frr, fy, mz, loss, vert[:, 3]))
+        parts = {k: np.where(on, q, 0.0).reshape(shape) for k, q in parts.items()}
         fzr = fz.reshape(shape)
-        return TyreResult(frr, fy, mz, loss, rrc_from(loss, fzr, v.reshape(shape), frr))
+        return TyreResult(frr, fy, mz, loss, rrc_from(loss, fzr, v.reshape(shape), frr),
+                          loss_breakdown_W=parts, contact_half_length_m=half)
 
     # ------------------------------------------------------------------ plain floats
     def fast(self):
@@ -180,7 +188,7 @@ class EBMTable:
         nfz, na, ng = self.lat.shape[:3]
         nh = self.vert.shape[1]
         lat = [tuple(map(float, row)) for row in self.lat.reshape(-1, 9)]
-        vert = [tuple(map(float, row)) for row in self.vert.reshape(-1, 3)]
+        vert = [tuple(map(float, row)) for row in self.vert.reshape(-1, 4)]
         fz_max = grid.fz_max_N
         inv_fzmax = 1.0 / grid.fz_max_N
         fn = [float(x) for x in self.fz_nodes]
