@@ -84,7 +84,8 @@ def test_pac2002_form(tmp_path):
 
 
 @pytest.mark.parametrize("text, match", [
-    (MF61.replace("QSY1 = 0.01\n", ""), r"t\.tir, key QSY1: missing key \[ROLLING_COEFFICIENTS\] QSY1"),
+    (MF61.replace("QSY1 = 0.01\n", ""),
+     r"t\.tir, key QSY1: missing key \[ROLLING_COEFFICIENTS\] QSY1"),
     (MF61.replace("QSY7 = 0.87", "QSY7 = abc"), r"t\.tir, line 24, key QSY7: .*not a number"),
     (MF61.replace("QSY7 = 0.87", "QSY7 = 0.87 0.9"), r"line 24, key QSY7"),
     (MF61.replace("FNOMIN = 4000", "FNOMIN = -4000"), r"line 14, key FNOMIN: .*must be > 0"),

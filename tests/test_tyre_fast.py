@@ -64,7 +64,7 @@ def test_fast_edges(model):
     f = model.fast()
     assert f(0.0, 10.0, 0.01, 0.0) == (0.0, 0.0, 0.0, 0.0)
     assert f(-3.0, 10.0, 0.01, 0.0) == (0.0, 0.0, 0.0, 0.0)
-    frr, fy, mz, loss = f(5000.0, 0.0, 0.01, 0.0)
+    frr, _, _, loss = f(5000.0, 0.0, 0.01, 0.0)
     assert loss == 0.0 and frr == 0.0
     with pytest.raises(InputError):
         f(math.nan, 10.0, 0.0, 0.0)

@@ -55,6 +55,6 @@ def get_model(name: str = "ebm", **params) -> TyreModel:
 
 
 __all__ = [
-    "get_model", "MODEL_NAMES", "TyreModel", "TyreResult", "ISO_LOAD_N", "ISO_SPEED_MPS",
-    "ISO_PRESSURE_PA", "STATIC_LOAD_FRONT_N", "STATIC_LOAD_REAR_N", "UNLOADED_RADIUS_M",
+    "ISO_LOAD_N", "ISO_PRESSURE_PA", "ISO_SPEED_MPS", "MODEL_NAMES", "STATIC_LOAD_FRONT_N",
+    "STATIC_LOAD_REAR_N", "UNLOADED_RADIUS_M", "TyreModel", "TyreResult", "get_model",
 ]

@@ -11,8 +11,8 @@ A wheel off the ground (Fz <= 0) gives zeros; standstill gives zero loss; NaN ra
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 

@@ -7,6 +7,9 @@ alignment (no lateral force, no aligning moment). Alternatives with the same sig
 :mod:`mjroll.tyre.ebm` (brush model with alignment).
 """
 
+# ruff: noqa: PLR0124
+# (hot path: x != x is the cheapest NaN test)
+
 from __future__ import annotations
 
 import numpy as np
@@ -49,7 +52,7 @@ class ConstantModel(TyreModel):
         self.rrc = rrc
 
     def evaluate(self, fz_N, speed_mps, slip_angle_rad=0.0, camber_rad=0.0) -> TyreResult:
-        fz, v, a, g = check_inputs(fz_N, speed_mps, slip_angle_rad, camber_rad)
+        fz, v, _, _ = check_inputs(fz_N, speed_mps, slip_angle_rad, camber_rad)
         frr, loss = constant_rolling_resistance(fz, v, self.rrc)
         z = np.zeros_like(fz)
         rrc = np.where(fz > 0, self.rrc, 0.0)

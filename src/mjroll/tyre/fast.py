@@ -2,7 +2,7 @@
 
 The marching solver (:func:`mjroll.tyre.ebm.ebm_forces`) costs ~40 us per point, too much
 for 4 000 calls per simulated second. Its outputs are smooth in load, slip and camber and
-affine in speed to within 1e-4 of the loss (see ``docs/ebm.md``), so the table stores, at
+affine in speed to within 1e-4 of the loss (``docs/ebm.md``), so the table stores, at
 nodes of (Fz, |alpha|, gamma):
 
 * lateral part: F_y = F0 + F1 V, M_z = M0 + M1 V, lateral drag D = D0 + D1 V (lateral
@@ -11,14 +11,19 @@ nodes of (Fz, |alpha|, gamma):
   by the standstill ramp s(V) = tanh(V / v_ramp)), the viscous part V_x (R1 + R2 V_x) and
   the contact half-length (longest line).
 
-Then F_rr = s H + V_x (R1 + R2 V_x), loss = F_rr V_x + V (D + (1 - s) D2), with V_x = V cos(alpha) and the odd
-symmetry F_y(-alpha, -gamma) = -F_y(alpha, gamma) (only alpha >= 0 is stored). Trilinear
-interpolation in (Fz, |alpha|, gamma) on uniform grids (index by division, no search), linear
-extrapolation in Fz above the last node, slip and camber clamped at the table edges.
+Then F_rr = s H + V_x (R1 + R2 V_x), loss = F_rr V_x + V (D + (1 - s) D2), with
+V_x = V cos(alpha) and the odd symmetry F_y(-alpha, -gamma) = -F_y(alpha, gamma) (only
+alpha >= 0 is stored). Trilinear interpolation in (Fz, |alpha|, gamma), on node grids
+(Fz, |alpha|: quadratic spacing; gamma: uniform) indexed by arithmetic, not search: linear
+in alpha for forces, in alpha^2 for the drag; linear extrapolation in Fz above the last
+node, slip and camber clamped at the table edges.
 
 The fast path agrees with the full model within 0.5 % of the loss over Fz 1-10 kN,
 V 0-140 km/h, |alpha| <= 2 deg, |gamma| <= 3 deg (``tests/test_tyre_fast.py``).
 """
+
+# ruff: noqa: PLR0124, PLR1730
+# (hot path: x != x is the cheapest NaN test and plain ifs beat min()/max() in CPython)
 
 from __future__ import annotations
 
@@ -60,7 +65,7 @@ class EBMTable:
         self.v_ramp_mps = v_ramp_mps
 
     @classmethod
-    def build(cls, model, grid: TableGrid | None = None) -> "EBMTable":
+    def build(cls, model, grid: TableGrid | None = None) -> EBMTable:
         from mjroll.tyre.ebm import ebm_forces
 
         grid = grid or TableGrid()
@@ -73,7 +78,7 @@ class EBMTable:
             return cached
         fz = grid.fz_max_N * (np.arange(grid.n_fz) / (grid.n_fz - 1.0)) ** 2
         al = grid.alpha_max_rad * (np.arange(grid.n_alpha) / (grid.n_alpha - 1.0)) ** 2
-        ng_half = int(round(grid.gamma_max_rad / grid.gamma_step_rad))
+        ng_half = round(grid.gamma_max_rad / grid.gamma_step_rad)
         ga = grid.gamma_step_rad * np.arange(-ng_half, ng_half + 1)
         F, A, G = np.meshgrid(fz, al, ga, indexing="ij")
         p, eta = model.params, model.eta_ref
@@ -125,7 +130,8 @@ class EBMTable:
         i = np.minimum(np.floor(np.sqrt(np.maximum(fz, 0.0) / grid.fz_max_N) * (nfz - 1.0))
                        .astype(int), nfz - 2)
         fn = self.fz_nodes
-        tf = (np.maximum(fz, 0.0) - fn[i]) / (fn[i + 1] - fn[i])   # > 1 extrapolates        aa = np.minimum(aa, grid.alpha_max_rad)
+        tf = (np.maximum(fz, 0.0) - fn[i]) / (fn[i + 1] - fn[i])   # > 1 extrapolates
+        aa = np.minimum(aa, grid.alpha_max_rad)
         ua = np.sqrt(aa / grid.alpha_max_rad) * (na - 1.0)
         j = np.minimum(np.floor(ua).astype(int), na - 2)
         an = self.alpha_nodes
@@ -203,7 +209,7 @@ class EBMTable:
         inv_g = 1.0 / grid.gamma_step_rad
         g0 = float(self.gamma_nodes[0])
         inv_ramp = 1.0 / self.v_ramp_mps
-        a_last, g_last, h_last = na - 1.0, ng - 1.0, nh - 1.0  # noqa: F841
+        a_last, g_last, h_last = na - 1.0, ng - 1.0, nh - 1.0
         sa, sf = ng, na * ng                      # strides of the lateral table
         tanh, cos, isfinite = math.tanh, math.cos, math.isfinite
 
@@ -337,7 +343,7 @@ def _load_disk(key):
         with np.load(path) as z:
             return EBMTable(key[2], z["fz"], z["alpha"], z["gamma"], z["lat"], z["vert"],
                             float(z["v_ramp"]))
-    except Exception:  # a corrupt or unreadable cache is rebuilt, never trusted
+    except (OSError, ValueError, KeyError):  # corrupt/unreadable cache: rebuilt, not trusted
         return None
 
 

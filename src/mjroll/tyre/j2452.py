@@ -11,6 +11,9 @@ by least squares to the ``ebm`` model at the static wheel loads (5043 N, 4453 N)
 10-140 km/h at 210 kPa (``mjroll.tyre.fit``; docs/tyre_models.md).
 """
 
+# ruff: noqa: PLR0124, PLR1730
+# (hot path: x != x is the cheapest NaN test and plain ifs beat min()/max() in CPython)
+
 from __future__ import annotations
 
 import math
@@ -65,7 +68,7 @@ class J2452Model(TyreModel):
         self.p.pop("v_ramp_mps", None)
 
     def evaluate(self, fz_N, speed_mps, slip_angle_rad=0.0, camber_rad=0.0) -> TyreResult:
-        fz, v, a, g = check_inputs(fz_N, speed_mps, slip_angle_rad, camber_rad)
+        fz, v, _, _ = check_inputs(fz_N, speed_mps, slip_angle_rad, camber_rad)
         frr = j2452_rolling_resistance(fz, v, v_ramp_mps=self.v_ramp_mps, **self.p)
         z = np.zeros_like(fz)
         loss = frr * np.abs(v)

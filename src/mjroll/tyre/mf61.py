@@ -24,6 +24,9 @@ free-rolling wheel, F_rr V_x + F_y V sin(alpha), clipped at zero.
 Alternatives with the same interface: ``ebm``, ``constant``, ``j2452``.
 """
 
+# ruff: noqa: PLR0124, PLR1730
+# (hot path: x != x is the cheapest NaN test and plain ifs beat min()/max() in CPython)
+
 from __future__ import annotations
 
 import math
@@ -86,7 +89,8 @@ def mf61_lateral(fz_N, alpha_mf_rad, gamma_mf_rad, c: dict, *, fz0_N, r0_m, p_Pa
     fz = np.maximum(np.asarray(fz_N, float), 0.0)
     a = np.asarray(alpha_mf_rad, float)
     gs = np.sin(np.asarray(gamma_mf_rad, float))          # gamma*
-    k = lambda name: c.get(name, 1.0 if name.startswith("L") else 0.0)  # noqa: E731
+    def k(name):
+        return c.get(name, 1.0 if name.startswith("L") else 0.0)
     fz0p = fz0_N * k("LFZO")
     dfz = (fz - fz0p) / fz0p
     dpi = (p_Pa - p0_Pa) / p0_Pa
@@ -207,7 +211,7 @@ class MF61Model(TyreModel):
 
     def fast(self):
         """Plain-float path: the same equations as :meth:`evaluate` with ``math``."""
-        q1, q2, q3, q4, q5, q6, q7, q8 = self.qsy
+        q1, _, q3, q4, q5, q6, q7, q8 = self.qsy     # free rolling: QSY2 Fx = 0
         r_fz0, inv_fz0, inv_v0 = self.fz0_N, 1.0 / self.fz0_N, 1.0 / self.v0_mps
         pfac = (self.p_Pa / self.p0_Pa) ** q8 if self.form == "mf61" else 1.0
         lmy, inv_ramp, mf6 = self.lmy, 1.0 / self.v_ramp_mps, self.form == "mf61"
@@ -215,7 +219,8 @@ class MF61Model(TyreModel):
         tanh, cos, sin, tan, atan = math.tanh, math.cos, math.sin, math.tan, math.atan
         isfinite = math.isfinite
         c = self.coeffs
-        k = lambda name: float(c.get(name, 1.0 if name.startswith("L") else 0.0))  # noqa: E731
+        def k(name):
+            return float(c.get(name, 1.0 if name.startswith("L") else 0.0))
         fz0p = self.fz0_N * k("LFZO")
         dpi = (self.p_Pa - self.p0_Pa) / self.p0_Pa
         kya_c = k("PKY1") * fz0p * (1 + k("PPY1") * dpi) * k("LKY")
@@ -298,7 +303,7 @@ class MF61Model(TyreModel):
             else:
                 fy = mz = 0.0
             loss = frr * sp * cos(slip_angle_rad) + fy * sp * sin(slip_angle_rad)
-            return frr, fy, mz, (loss if loss > 0.0 else 0.0)
+            return frr, fy, mz, max(loss, 0.0)
 
         return fast_mf61
 

@@ -161,5 +161,6 @@ def read_tir(path: str | os.PathLike) -> TirFile:
     try:
         text = p.read_text(encoding="utf-8", errors="replace")
     except OSError as exc:
-        raise InputError(f"cannot read tyre property file ({exc.strerror})", source=str(p)) from None
+        raise InputError(f"cannot read tyre property file ({exc.strerror})",
+                         source=str(p)) from None
     return parse_tir(text, str(p))
