@@ -90,3 +90,18 @@ def test_table_breakdown_contact_and_disk_cache(model):
     fastmod._CACHE.clear()
     again = fastmod.EBMTable.build(model).evaluate(fz, v, a, g)
     np.testing.assert_array_equal(again.loss_power_W, tab.loss_power_W)
+
+
+def test_outside_the_table_float_and_vector_paths_agree(model):
+    """Beyond the table (slip > 4 deg, camber > 6 deg, load > 15 kN) both paths clamp slip
+    and camber and extrapolate load the same way."""
+    f = model.fast()
+    pts = [(20000.0, 30.0, 5 * DEG, 7 * DEG), (3000.0, 10.0, -6 * DEG, -8 * DEG),
+           (16000.0, 0.3, 3.9 * DEG, 5.9 * DEG)]
+    for p in pts:
+        r = model.evaluate_fast(*p)
+        out = f(*p)
+        assert out[1] == pytest.approx(float(r.lateral_force_N), rel=1e-9)
+        assert out[3] == pytest.approx(float(r.loss_power_W), rel=1e-9)
+    # clamped: 5 deg gives the 4 deg value
+    assert f(5000.0, 20.0, 5 * DEG, 0.0) == pytest.approx(f(5000.0, 20.0, 4 * DEG, 0.0))
