@@ -103,5 +103,5 @@ def test_outside_the_table_float_and_vector_paths_agree(model):
         out = f(*p)
         assert out[1] == pytest.approx(float(r.lateral_force_N), rel=1e-9)
         assert out[3] == pytest.approx(float(r.loss_power_W), rel=1e-9)
-    # clamped: 5 deg gives the 4 deg value
-    assert f(5000.0, 20.0, 5 * DEG, 0.0) == pytest.approx(f(5000.0, 20.0, 4 * DEG, 0.0))
+    # clamped: 5 deg gives the 4 deg forces (V_x = V cos(alpha) still uses the true slip)
+    assert f(5000.0, 20.0, 5 * DEG, 0.0)[1:3] == pytest.approx(f(5000.0, 20.0, 4 * DEG, 0.0)[1:3])

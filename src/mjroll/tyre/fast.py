@@ -231,6 +231,7 @@ class EBMTable:
             if i > nfz - 2:
                 i = nfz - 2
             tf = (fz_N - fn[i]) * inv_dfz[i]
+            cos_a = cos(aa)                       # V_x uses the true slip, not the clamp
             if aa > a_max:
                 aa = a_max
             j = int(sqrt(aa * inv_a) * a_last)
@@ -298,7 +299,7 @@ class EBMTable:
             e00, e01, e10, e11 = vert[nv], vert[nv + 1], vert[nv + nh], vert[nv + nh + 1]
             v00, v01, v10, v11 = uf * (1.0 - th), uf * th, tf * (1.0 - th), tf * th
             if sp > 0.0:
-                vx = sp * cos(aa)
+                vx = sp * cos_a
                 frr = (s * (v00 * e00[0] + v01 * e01[0] + v10 * e10[0] + v11 * e11[0])
                        + vx * (v00 * e00[1] + v01 * e01[1] + v10 * e10[1] + v11 * e11[1]
                                + vx * (v00 * e00[2] + v01 * e01[2] + v10 * e10[2]
