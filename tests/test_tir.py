@@ -144,3 +144,26 @@ def test_mf61_fast_path_equals_vectorised():
         assert out[1] == pytest.approx(float(r.lateral_force_N), rel=1e-10, abs=1e-9)
         assert out[2] == pytest.approx(float(r.aligning_moment_Nm), rel=1e-10, abs=1e-9)
         assert out[3] == pytest.approx(float(r.loss_power_W), rel=1e-10, abs=1e-9)
+
+
+def test_mf61_lateral_force_by_hand(tmp_path):
+    text = MF61 + """[LATERAL_COEFFICIENTS]
+PCY1 = 1.3
+PDY1 = 0.95
+PEY1 = -0.5
+PKY1 = -20.0
+PKY2 = 2.0
+PKY4 = 2.0
+"""
+    m = get_model("mf61", tir_path=write(tmp_path, text))
+    fz0, fz, alpha = 4000.0, 4000.0, 0.03          # at Fz = Fz0 (dfz = 0); p != p0 but no PPY
+    kya = -20.0 * fz0 * math.sin(2.0 * math.atan(fz / (2.0 * fz0)))
+    c, d = 1.3, 0.95 * fz
+    b = kya / (c * d)
+    x = b * math.tan(-alpha)                       # MF slip angle = -alpha of mjroll
+    e = -0.5
+    fy = d * math.sin(c * math.atan(x - e * (x - math.atan(x))))
+    r = m.evaluate(fz, 20.0, alpha, 0.0)
+    assert fy > 0 and float(r.lateral_force_N) == pytest.approx(fy, rel=1e-12)
+    assert float(r.loss_power_W) == pytest.approx(
+        float(r.rolling_resistance_N) * 20.0 * math.cos(alpha) + fy * 20.0 * math.sin(alpha))
