@@ -261,15 +261,17 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         rec = _Recorder(n_out, tyres.corners)
         chassis_z0 = float(data.xipos[chassis][2])
 
-        w_drive = w_brake = w_rr = w_sx = w_sy = w_v = w_vd = w_drag = 0.0
-        w_damp = w_cons = 0.0
+        w_drag = 0.0
         closure_max = loop_closure_gap_m(model, data)
         drive_cmd = 0.0
         brake_cmd = driver_params.hold_brake_Nm
         drive_tq = tyres.drive_torque_Nm   # the tyre element applies it (reaction on the body)
         qfrc_damper = data.qfrc_damper
         qfrc_constraint = data.qfrc_constraint
-        loss_by_wheel = [0.0] * n_w
+        s_brake = s_cons = s_damp = 0.0
+        dot = np.dot
+        tyres.sum_p[:] = [0.0] * len(tyres.sum_p)
+        tyres.loss_sum_W[:] = [0.0] * n_w
         speeds = []
         targets = []
         wall0 = _time.perf_counter()
@@ -291,24 +293,14 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                 chassis_xfrc[0] = fd * hx   # at the chassis CoM (no pitch moment from drag)
                 chassis_xfrc[1] = fd * hy
                 w_drag -= fd * v * dt
-            # powers of the elements over this step (velocities at the step start)
-            p_drive = tyres.p_drive_W
+            # powers of the elements over this step (velocities at the step start); the tyre
+            # set sums its own (tyres.sum_p, tyres.loss_sum_W)
             p_brake = 0.0
             for i in range(n_w):
                 p_brake += qfrc_constraint[spin_dof[i]] * spin_qvel[i][0]
-            p_cons = float(np.dot(qfrc_constraint, qvel)) - p_brake
-            w_drive += p_drive * dt
-            w_brake -= p_brake * dt
-            w_cons -= p_cons * dt
-            w_damp -= float(np.dot(qfrc_damper, qvel)) * dt
-            w_rr -= tyres.p_rr_W * dt
-            w_sx -= tyres.p_slip_x_W * dt
-            w_sy -= tyres.p_slip_y_W * dt
-            w_v -= tyres.p_vert_W * dt
-            w_vd -= tyres.p_vdamp_W * dt
-            ls = tyres.loss_W
-            for i in range(n_w):
-                loss_by_wheel[i] += ls[i] * dt
+            s_brake += p_brake
+            s_cons += dot(qfrc_constraint, qvel) - p_brake
+            s_damp += dot(qfrc_damper, qvel)
             if step % out_every == 0:
                 gap = loop_closure_gap_m(model, data)
                 if gap > closure_max:
@@ -327,6 +319,13 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
             if progress is not None and step % prog_every == 0:
                 progress(step / n_steps)
         wall = _time.perf_counter() - wall0
+        sp = tyres.sum_p
+        w_drive = sp[0] * dt
+        w_rr, w_sx, w_sy, w_v, w_vd = (-sp[k] * dt for k in range(1, 6))
+        w_brake = -s_brake * dt
+        w_cons = -float(s_cons) * dt
+        w_damp = -float(s_damp) * dt
+        loss_by_wheel = [x * dt for x in tyres.loss_sum_W]
         if progress is not None:
             progress(1.0)
         works = {

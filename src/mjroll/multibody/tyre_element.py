@@ -158,20 +158,12 @@ class TyreSet:
         # state
         self.ux = [0.0] * self.n
         self.uy = [0.0] * self.n
-        # last evaluation, per wheel (read by the simulation for output and energy)
-        z = [0.0] * self.n
-        self.fz_N = list(z)
-        self.fx_N = list(z)
-        self.fy_N = list(z)
-        self.frr_N = list(z)
-        self.mz_Nm = list(z)
-        self.loss_W = list(z)
-        self.alpha_rad = list(z)
-        self.gamma_rad = list(z)
-        self.heading_rad = list(z)   # wheel heading minus chassis heading, in the road plane
-        self.deflection_m = list(z)
-        self.speed_mps = list(z)
-        self.spin_radps = list(z)
+        # last evaluation per wheel: (fz, fx, fy, frr, mz, loss, alpha, gamma, deflection,
+        # speed, spin, x_t0, x_t1, heading_x, heading_y), read through the properties below
+        self._state = [(0.0,) * 11 + (1.0, 0.0, 1.0, 0.0) for _ in wheels]
+        self.loss_sum_W = [0.0] * self.n   # sum over steps of each wheel's loss power
+        # sums over steps of the powers delivered to the system (times dt: work)
+        self.sum_p = [0.0] * 6   # drive, rolling resistance, slip x, slip y, vertical, vdamp
         # powers delivered to the multibody system by each term (summed over wheels), W
         self.p_rr_W = 0.0
         self.p_slip_x_W = 0.0
@@ -232,13 +224,17 @@ class TyreSet:
         hold = self._hold
         if dt > 0.0:
             self._count = count + 1
+        state = self._state
+        lsum = self.loss_sum_W
+        xanchor, xaxis, cvel, xipos, xfrc = (self._xanchor, self._xaxis, self._cvel,
+                                             self._xipos, self._xfrc)
         for i in range(self.n):
-            c0, c1, c2 = self._xanchor[i].tolist()
-            s0, s1, s2 = self._xaxis[i].tolist()
+            c0, c1, c2 = xanchor[i].tolist()
+            s0, s1, s2 = xaxis[i].tolist()
             # spin axis to the vehicle's left
             if s1 * hx - s0 * hy < 0.0:  # s . (chassis left axis in road plane)
                 s0, s1, s2 = -s0, -s1, -s2
-            w0, w1, w2, v0, v1, v2 = self._cvel[i].tolist()
+            w0, w1, w2, v0, v1, v2 = cvel[i].tolist()
             # x_t = s x n, n = (0, 0, 1)
             xt0, xt1 = s1, -s0
             nrm = math.sqrt(xt0 * xt0 + xt1 * xt1)
@@ -251,7 +247,7 @@ class TyreSet:
             cosg = -d2
             h = (c2 - road) / cosg
             delta = R0 - h
-            xf = self._xfrc[i]
+            xf = xfrc[i]
             tq = drive[i]
             if tq != 0.0:
                 rt0 -= tq * s0
@@ -264,9 +260,7 @@ class TyreSet:
                 xf[3] = tq * s0
                 xf[4] = tq * s1
                 xf[5] = tq * s2
-                self.fz_N[i] = self.fx_N[i] = self.fy_N[i] = 0.0
-                self.frr_N[i] = self.mz_Nm[i] = self.loss_W[i] = 0.0
-                self.deflection_m[i] = 0.0
+                state[i] = (0.0,) * 11 + (xt0, xt1, hx, hy)
                 self.ux[i] = 0.0
                 self.uy[i] = 0.0
                 continue
@@ -349,7 +343,7 @@ class TyreSet:
             mrr = -frr * h * ramp
             mt = mrr + tq
             # torque about the wheel's centre of mass
-            g0, g1, g2 = self._xipos[i].tolist()
+            g0, g1, g2 = xipos[i].tolist()
             a0 = P0 - g0
             a1 = P1 - g1
             a2 = P2 - g2
@@ -365,19 +359,10 @@ class TyreSet:
             p_sy += fy * vsy + mz * w2
             p_v += fz * vp2
             p_vd -= cr * ddelta * ddelta if kr * delta + cr * ddelta > 0.0 else 0.0
-            # record
-            self.fz_N[i] = fz
-            self.fx_N[i] = fx
-            self.fy_N[i] = fy
-            self.frr_N[i] = frr
-            self.mz_Nm[i] = mz
-            self.loss_W[i] = loss
-            self.alpha_rad[i] = alpha
-            self.gamma_rad[i] = gamma
-            self.deflection_m[i] = delta
-            self.speed_mps[i] = Vx
-            self.spin_radps[i] = omega_s
-            self.heading_rad[i] = math.atan2(xt1 * hx - xt0 * hy, xt0 * hx + xt1 * hy)
+            # record (one tuple per wheel: cheap to store, unpacked only at the output rate)
+            state[i] = (fz, fx, fy, frr, mz, loss, alpha, gamma, delta, Vx, omega_s,
+                        xt0, xt1, hx, hy)
+            lsum[i] += loss
         cx = self._chassis_xfrc
         cx[3] = rt0
         cx[4] = rt1
@@ -388,16 +373,44 @@ class TyreSet:
         self.p_slip_y_W = p_sy
         self.p_vert_W = p_v
         self.p_vdamp_W = p_vd
+        sp = self.sum_p
+        sp[0] += p_dr
+        sp[1] += p_rr
+        sp[2] += p_sx
+        sp[3] += p_sy
+        sp[4] += p_v
+        sp[5] += p_vd
+
+    def _col(self, k):
+        return [st[k] for st in self._state]
+
+    fz_N = property(lambda self: self._col(0), doc="vertical force per wheel, N")
+    fx_N = property(lambda self: self._col(1), doc="longitudinal force per wheel, N")
+    fy_N = property(lambda self: self._col(2), doc="lateral force per wheel, N")
+    frr_N = property(lambda self: self._col(3), doc="rolling resistance per wheel, N")
+    mz_Nm = property(lambda self: self._col(4), doc="aligning moment per wheel, N m")
+    loss_W = property(lambda self: self._col(5), doc="rolling loss power per wheel, W")
+    alpha_rad = property(lambda self: self._col(6), doc="slip angle (tyre convention), rad")
+    gamma_rad = property(lambda self: self._col(7), doc="camber (tyre convention), rad")
+    deflection_m = property(lambda self: self._col(8), doc="radial deflection, m")
+    speed_mps = property(lambda self: self._col(9), doc="wheel speed along its heading, m/s")
+    spin_radps = property(lambda self: self._col(10), doc="spin rate about the axis, rad/s")
+
+    def heading_rad(self, i: int) -> float:
+        """Heading of wheel ``i`` minus the chassis heading, in the road plane, rad."""
+        st = self._state[i]
+        xt0, xt1, hx, hy = st[11], st[12], st[13], st[14]
+        return math.atan2(xt1 * hx - xt0 * hy, xt0 * hx + xt1 * hy)
 
     def toe_rad(self, i: int) -> float:
         """Toe of wheel ``i`` (vehicle convention, toe-in positive), relative to the
         chassis heading in the road plane."""
-        return -self._side[i] * self.heading_rad[i]
+        return -self._side[i] * self.heading_rad(i)
 
     def camber_rad(self, i: int) -> float:
         """Camber of wheel ``i`` to the road (vehicle convention: negative when the top
         leans inboard)."""
-        return self._side[i] * self.gamma_rad[i]
+        return self._side[i] * self._state[i][7]
 
     def clear(self) -> None:
         for xf in self._xfrc:
