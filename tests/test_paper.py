@@ -74,6 +74,9 @@ def test_findings_fail_where_the_numbers_say_so():
     assert found["load_sensitivity"].verdicts["m"].holds is False
     assert found["dynamics"].why.startswith("Does not hold for m.")
     assert "load exponent" in found["dynamics"].why
+    # a number the records lack (an older mjroll wrote them) is not judged either way
+    t["rolling_resistance_change_max_rel"] = np.nan
+    assert paper.finding_load_sensitivity(t, ["m"]).verdicts["m"].holds is None
     # a model without runs is "not available", not a pass
     absent = paper.finding_front_axle(t, ["other"]).verdicts["other"]
     assert absent.holds is None and absent.word == "not available"
@@ -105,7 +108,7 @@ def test_paper_quick_end_to_end(tmp_path, monkeypatch):
     assert report.count("| halfcar |") == 1 and report.count("\n| ") >= 7
     for f in outcome["findings"].values():
         assert f["halfcar"]["holds"] in (True, False)
-    for name in ("fig02_driving_cycles.png", "fig13_reference_difference.png",
+    for name in ("fig02_driving_cycles.png", "fig5.png", "fig6.png", "fig13_reference_difference.png",
                  "fig14_nedc_loss_rate_halfcar.png", "fig15_relative_change.png",
                  "halfcar_nedc/fig08_body_dynamics.png", "halfcar_ftp75/fig10_rolling_resistance.png",
                  "halfcar_hwfet/fig12_load_sensitivity.png"):

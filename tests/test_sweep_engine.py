@@ -157,6 +157,8 @@ def test_results_closed_form_failure_and_resume(cycle_csv, tmp_path):
     assert any("skipping 4 of 6 runs" in m for m in messages)
     assert any("retrying 2" in m for m in messages)
     pd.testing.assert_frame_equal(pd.read_csv(out / "results.csv"), table)
+    forced = sweep.run_sweep(specs, out, workers=1, runner=closed_form_runner, force=True)
+    assert (forced.n_skipped, forced.n_ran) == (0, 6)
 
 
 def test_interrupted_sweep_resumes(cycle_csv, tmp_path):

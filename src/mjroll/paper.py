@@ -88,6 +88,13 @@ class Verdict:
         return {True: "holds", False: "does not hold", None: "not available"}[self.holds]
 
 
+def _judge(value: float, target: float, text: str, detail: str = "") -> Verdict:
+    """A magnitude verdict; a NaN value (a summary key the runs lack) is not judged."""
+    if value is None or not np.isfinite(value):
+        return Verdict("n/a", None, "the finished runs lack this number (older records?)")
+    return Verdict(text, _within_magnitude(value, target), detail)
+
+
 @dataclasses.dataclass
 class Finding:
     key: str
@@ -134,10 +141,10 @@ def finding_max_difference(results: pd.DataFrame, models: list[str]) -> Finding:
         best = rows.loc[i]
         per_cycle = ", ".join(f"{c}: {_pct(g['rolling_loss_rel_diff'].abs().max())}"
                               for c, g in rows.groupby("cycle", sort=False))
-        verdicts[m] = Verdict(
+        verdicts[m] = _judge(
+            float(d.loc[i]), PAPER_MAX_DIFF_REL,
             f"max {_pct(d.loc[i])} ({best['cycle']}, toe {best['toe_front_deg']:g} deg, "
             f"camber {best['camber_front_deg']:g} deg)",
-            _within_magnitude(float(d.loc[i]), PAPER_MAX_DIFF_REL),
             f"largest |difference| per cycle: {per_cycle}")
     return Finding(
         "max_difference",
@@ -156,12 +163,13 @@ def finding_load_sensitivity(results: pd.DataFrame, models: list[str]) -> Findin
         if rows.empty or col not in rows:
             verdicts[m] = Verdict("n/a", None)
             continue
-        peak = float(rows[col].astype(float).max())
+        vals = rows[col].astype(float)
+        peak = float(vals.max()) if vals.notna().all() else np.nan
         ref = _at(rows, 0.0, 0.0)
         ref_peak = float(ref[col].astype(float).max()) if len(ref) else np.nan
-        verdicts[m] = Verdict(
+        verdicts[m] = _judge(
+            peak, PAPER_LOAD_SENSITIVITY_REL,
             f"max {100 * peak:.1f} % over the grid ({100 * ref_peak:.1f} % without alignment)",
-            _within_magnitude(peak, PAPER_LOAD_SENSITIVITY_REL),
             "max over the axles and the moving samples of |F_r / F_r,conventional - 1|")
     return Finding(
         "load_sensitivity",
@@ -426,15 +434,14 @@ def fig03_dynamic_alignment(result):
     return fig
 
 
-def _tyre_figures(out: Path) -> tuple[list[str], list[str]]:
-    """Figs. 5 and 6 from the tyre package's map, if it provides one."""
-    try:
-        from mjroll.tyre import maps  # type: ignore[attr-defined]
-    except ImportError:
-        return [], [("Figs. 5 and 6 (tyre maps): the tyre package has no `mjroll.tyre.maps` "
-                    "module yet; `mjroll tyre map --out DIR` is where they come from")]
-    written = maps.write_maps(out)  # type: ignore[attr-defined]
-    return [str(p) for p in written], []
+def _tyre_figures(out: Path) -> list[str]:
+    """Figs. 5 and 6: the maps of the vehicle's tyre model (``mjroll tyre map``)."""
+    from mjroll.run import make_tyre
+    from mjroll.tyre import maps
+    from mjroll.vehicle import default_vehicle
+
+    _, tyre = make_tyre(default_vehicle())
+    return [str(p) for p in maps.write_maps(out, tyre)]
 
 
 def write_figures(out: Path, sweep_dir: Path, specs: list[sweep.RunSpec],
@@ -451,9 +458,7 @@ def write_figures(out: Path, sweep_dir: Path, specs: list[sweep.RunSpec],
     save_figure(path, plot_traces([load_cycle(c) for c in PAPER_CYCLES]))
     written.append(str(path))
 
-    paths, notes = _tyre_figures(fig_dir)
-    written += paths
-    missing += notes
+    written += _tyre_figures(fig_dir)
 
     for spec in specs:
         if not spec.is_reference:
@@ -524,7 +529,7 @@ def render_report(findings: list[Finding], models: list[str], meta: dict,
 def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int | None = None,
                scheduler: str | None = None,
                progress: Callable[[int, int, int], None] | None = None,
-               log: Callable[[str], None] | None = None) -> dict:
+               log: Callable[[str], None] | None = None, force: bool = False) -> dict:
     """Run the study into ``out_dir/sweep``, write figures and ``out_dir/REPORT.md``.
 
     Returns a dict: report path, figures, findings (model -> verdict), counts.
@@ -539,7 +544,7 @@ def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int 
     specs = paper_specs(models, quick=quick)
     sweep_dir = out / "sweep"
     res = sweep.run_sweep(specs, sweep_dir, workers=workers, scheduler=scheduler,
-                          progress=progress, log=log)
+                          progress=progress, log=log, force=force)
     results = res.results
     dynamics = {_cycle_key(c): _cycle_dynamics(c) for c in PAPER_CYCLES}
     load_exponent = tyre_load_exponent()

@@ -526,6 +526,7 @@ def run_sweep(
     runner: str | Callable = "mjroll.sweep:run_spec",
     progress: Callable[[int, int, int], None] | None = None,
     log: Callable[[str], None] | None = None,
+    force: bool = False,
 ) -> SweepResult:
     """Run every spec not already finished in ``out_dir``; write records and results tables.
 
@@ -533,6 +534,8 @@ def run_sweep(
     runs to do); 1 runs in this process. ``scheduler``: address of a Dask distributed
     scheduler (``tcp://host:port``); the runs go there instead. ``progress(done, total,
     failed)`` is called after each run; ``log(message)`` for what the sweep decides (skips).
+    ``force`` re-runs finished runs too (the key holds the mjroll version, not the code, so
+    a development build needs it after a change).
     Returns a :class:`SweepResult`; a failed run is recorded with its error and does not
     stop the others.
     """
@@ -542,7 +545,7 @@ def run_sweep(
     todo: list[RunSpec] = []
     n_retry = 0
     for spec in specs:
-        record = read_record(out_dir, spec)
+        record = None if force else read_record(out_dir, spec)
         if _is_done(out_dir, spec, record):
             records[spec.key] = record
         else:

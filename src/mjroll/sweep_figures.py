@@ -35,6 +35,11 @@ def _ok(results: pd.DataFrame) -> pd.DataFrame:
     return results[results["status"] == "ok"]
 
 
+def _num(v: float) -> str:
+    """Two decimals, or two significant digits for the tiny changes (|v| < 0.1)."""
+    return f"{v:.2f}" if abs(v) >= 0.1 or v == 0 else f"{v:.2g}"
+
+
 def setting_label(toe_deg: float, camber_deg: float) -> str:
     """The paper's labels: alpha = toe, gamma = camber, degrees."""
     return f"\u03b1={toe_deg:g}\u00b0, \u03b3={camber_deg:g}\u00b0"
@@ -72,7 +77,7 @@ def fig13_reference_difference(results: pd.DataFrame):
         vals = [100.0 * float(sub.loc[c, "rolling_loss_rel_diff"]) if c in sub.index else np.nan
                 for c in cycles]
         bars = ax.bar(x + (i - (len(models) - 1) / 2) * width, vals, width, label=model)
-        ax.bar_label(bars, fmt="%.2f", fontsize=8)
+        ax.bar_label(bars, labels=[_num(v) for v in vals], fontsize=8)
     ax.set_xticks(x, cycles)
     ax.axhline(0.0, color="k", lw=0.8)
     ax.set_ylabel("rolling loss, proposed vs conventional [%]")
@@ -156,7 +161,7 @@ def fig15_relative_change(results: pd.DataFrame):
             im = ax.imshow(data, cmap="RdBu_r", vmin=-vmax, vmax=vmax, aspect="auto")
             for (i, j), v in np.ndenumerate(data):
                 if np.isfinite(v):
-                    ax.text(j, i, f"{v:.2f}", ha="center", va="center", fontsize=7)
+                    ax.text(j, i, _num(v), ha="center", va="center", fontsize=7)
             ax.set_xticks(range(len(cycles)), cycles)
             ax.set_yticks(range(len(settings)), settings, fontsize=7)
             ax.set_title(f"{model}: {title}", fontsize=9)

@@ -22,6 +22,8 @@ def register(sub) -> None:
                    help="local worker processes (default: one per CPU)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run the sweep on the Dask distributed scheduler at ADDRESS")
+    p.add_argument("--force", action="store_true",
+                   help="re-run the runs already finished in DIR/sweep too")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no messages")
     p.add_argument("--json", action="store_true", help="print the outcome as JSON only")
     p.set_defaults(func=run)
@@ -34,7 +36,8 @@ def run(args) -> int:
     log = None if quiet else (lambda message: print(f"mjroll paper: {message}", file=sys.stderr))
     progress = ProgressBar() if not quiet and sys.stderr.isatty() else None
     outcome = make_paper(args.out, quick=args.quick, workers=args.workers,
-                         scheduler=args.scheduler, progress=progress, log=log)
+                         scheduler=args.scheduler, progress=progress, log=log,
+                         force=args.force)
     if args.json:
         print(json.dumps(outcome, indent=2))
     elif not args.quiet:

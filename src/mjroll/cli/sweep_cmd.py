@@ -47,6 +47,8 @@ def register(sub) -> None:
                    help="run on the Dask distributed scheduler at ADDRESS (tcp://host:port)")
     p.add_argument("--keep-timeseries", action="store_true",
                    help="also keep each run's summary.json and timeseries.parquet")
+    p.add_argument("--force", action="store_true",
+                   help="re-run the runs already finished too")
     p.add_argument("--no-figures", action="store_true", help="do not draw Figs. 13-15")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no messages")
     p.add_argument("--json", action="store_true", help="print the sweep's outcome as JSON only")
@@ -98,7 +100,7 @@ def run(args) -> int:
         where = f"Dask scheduler {args.scheduler}" if args.scheduler else "local workers"
         log(f"{len(specs)} runs on {where}, into {args.out}")
     result = sweep.run_sweep(specs, args.out, workers=args.workers, scheduler=args.scheduler,
-                             progress=progress, log=log)
+                             progress=progress, log=log, force=args.force)
     figures = []
     if not args.no_figures:
         from mjroll.sweep_figures import write_sweep_figures
