@@ -5,14 +5,16 @@ torque at the driven wheels and brake torque at all wheels.
 
 Total longitudinal force demand (all quantities SI)::
 
-    F = m_eff * a_ref(t + t_p) + F_roll + c_drag * v_ref^2        (feedforward, road load)
+    F = m_eff * a_ref + F_roll + c_drag * v_ref^2                 (feedforward, road load)
         + k_p * (v_ref - v) + k_i * integral(v_ref - v) dt         (PI feedback)
     T = F * R                                                      (total wheel torque)
 
 with ``m_eff = m + I_wheels / R^2`` the translational mass plus the wheels' spin inertia
 reduced to the ground, ``F_roll = rrc * m * g`` an estimate of the rolling resistance and
-``c_drag = rho * cd * A / 2`` (zero when drag is off). ``t_p`` is a small preview that
-makes up for the lag of the driveline and tyre (relaxation length). ``T > 0`` goes to the
+``c_drag = rho * cd * A / 2`` (zero when drag is off). ``a_ref = (v_ref(t + 2 t_p) -
+v_ref(t)) / (2 t_p)`` is the trace's mean slope over a short preview window: a step in the
+trace's acceleration (they happen at every 1 Hz sample) becomes a ramp centred ``t_p``
+ahead, which makes up for the lag of the driveline and tyre (relaxation length). ``T > 0`` goes to the
 driven wheels in equal shares (open differentials); ``T < 0`` becomes brake torque, split
 front/rear by the brake balance, equal left/right. While the trace stands still the driver
 holds the car with ``hold_brake_Nm`` in total and keeps the integrator at zero.
@@ -65,7 +67,7 @@ class DriverParams:
     rrc: float = 0.009
     drag_coeff_Ns2pm2: float = 0.0
     bandwidth_radps: float = 4.0
-    preview_s: float = 0.05
+    preview_s: float = 0.0
     driven: str = "front"
     brake_front_share: float = 0.65
     hold_brake_Nm: float = 2000.0
@@ -179,6 +181,8 @@ class Driver:
     def __init__(self, cycle, params: DriverParams):
         self.params = params
         self.trace = cycle if isinstance(cycle, Trace) else Trace(cycle.time_s, cycle.speed_mps)
+        # a second cursor on the same trace for the look-ahead (cursors only move forward)
+        self._ahead = Trace(self.trace._t, self.trace._v)
         p = params
         self._m_eff = p.effective_mass_kg
         self._f_roll = p.rrc * p.mass_kg * G_MPS2
@@ -207,7 +211,13 @@ class Driver:
             self._integral = 0.0
             return 0.0, self.params.hold_brake_Nm
         err = v_ref - v_mps
-        a_ff = tr.accel(t_s + self._preview)
+        # feedforward acceleration: the trace's mean slope over [t, t + 2 t_p], so that a
+        # step in the trace's acceleration is met with a ramp centred t_p ahead (the plant
+        # lag) instead of a jump
+        if self._preview > 0.0:
+            a_ff = (self._ahead.speed(t_s + 2.0 * self._preview) - v_ref) / (2.0 * self._preview)
+        else:
+            a_ff = tr.accel(t_s)
         f = (self._m_eff * a_ff + self._f_roll + self._cd * v_ref * v_ref
              + self._kp * err)
         integ = self._integral + self._ki * err * dt_s
