@@ -166,3 +166,26 @@ def test_loss_only_tyre_model_gets_a_cornering_force():
 def test_bad_parameters(kw):
     with pytest.raises(InputError):
         TyreElementParams(**kw)
+
+
+def test_multi_rate_tyre_evaluation_counts_and_accuracy():
+    """eval_every = 4: the tyre model is called once per step (four wheels, staggered) and
+    the held outputs, scaled with the current load and speed, give the same loss."""
+    calls = []
+    base = _linear_tyre()
+
+    def counting(fz, v, a, g):
+        calls.append(1)
+        return base(fz, v, a, g)
+
+    trace = Trace([0.0, 1.0, 8.0, 12.0, 16.0, 17.0], [0.0, 0.0, 14.0, 14.0, 0.0, 0.0])
+    losses = {}
+    for every in (1, 4):
+        m, d = tc.build(toe_deg=0.3)
+        calls.clear()
+        run = simulate_cycle(m, d, trace, counting, driver_params=_driver(),
+                             options=SimOptions(settle_s=0.0, tyre_eval_every=every))
+        n_steps = round(17.0 / m.opt.timestep) + 1
+        assert len(calls) == pytest.approx(4 * n_steps / every + 5, abs=6)  # + probe, audit
+        losses[every] = run.summary["rolling_loss_J"]
+    assert losses[4] == pytest.approx(losses[1], rel=1e-4)
