@@ -200,7 +200,28 @@ def test_recording_has_blueprint(halfcar_recording):
     reader = RrdReader(path)
     assert len(reader.recordings()) == 1
     assert len(reader.blueprints()) == 1
-    paths = {ch.entity_path for ch in reader.stream(store=reader.blueprints()[0])}
-    # A 3D view and one time-series view per main quantity, in containers.
-    text = " ".join(sorted(paths))
-    assert "/view/" in text and "/container/" in text
+    views = {}
+    for ch in reader.stream(store=reader.blueprints()[0]):
+        rb = ch.to_record_batch()
+        if "ViewBlueprint:class_identifier" in rb.schema.names:
+            kind = rb.column("ViewBlueprint:class_identifier").to_pylist()[0][0]
+            origin = rb.column("ViewBlueprint:space_origin").to_pylist()[0][0]
+            views[origin] = kind
+    # One 3D view of the world and a time-series view for every series entity recorded.
+    assert views.pop("/world") == "3D"
+    series = {e for e in read_back(path) if e.startswith("/series/")}
+    assert views == {e: "TimeSeries" for e in series}
+
+
+def test_road_follows_the_car_in_whole_dash_periods(halfcar_recording):
+    _, _, frames, _, _, data = halfcar_recording
+    t, trans = column(data["/world/road"]["temporal"], "Transform3D:translation")
+    road_x = np.array([x[0][0] for x in trans])
+    period = record.ROAD_DASH_PERIOD_M
+    np.testing.assert_allclose(road_x % period, 0.0, atol=1e-3)
+    # At each road update the car is within one period ahead of the road piece's origin.
+    car_x = np.interp(t, frames.time_s, frames.chassis_pos_m[:, 0])
+    assert np.all((car_x - road_x >= -1e-6) & (car_x - road_x < period))
+    # 179.1 m travelled (0.995 x 180 m) at 4 m a period: 44 jumps after the first row.
+    assert frames.chassis_pos_m[-1, 0] == pytest.approx(0.995 * 180.0)
+    assert len(t) == 44 + 1

@@ -19,7 +19,7 @@ saved headless to a temporary file that is renamed into place (atomic). The defa
 blueprint puts the 3D view beside stacked time-series views. Entity paths (stable, the
 tests check them)::
 
-    /world/road                         static lines (edges, centre dashes)
+    /world/road                         16 m of road (static lines) following the car
     /world/chassis                      Transform3D per frame (world <- chassis)
     /world/chassis/body                 static wireframe box
     /world/chassis/wheel_W              Transform3D per frame (chassis <- wheel), W in FL..RR
@@ -173,6 +173,9 @@ class Frames:
 
 
 _GRID_SLACK_S = 1e-6
+ROAD_DASH_PERIOD_M = 4.0
+ROAD_HALF_LENGTH_M = 8.0
+ROAD_HALF_WIDTH_M = 2.0
 
 
 class FrameSampler:
@@ -599,15 +602,19 @@ def default_blueprint(series_entities: Iterable[str]):
     right = rrb.Vertical(*views)
     if extra:
         right = rrb.Vertical(*views, rrb.Tabs(*extra, name="More"))
-    view3d = rrb.Spatial3DView(
-        name="Vehicle", origin="/world",
-        eye_controls=rrb.EyeControls3D(position=(-4.0, 7.0, 3.0), look_target=(0.0, 0.0, 0.5),
-                                       tracking_entity="/world/chassis"),
-    )
     return rrb.Blueprint(
-        rrb.Horizontal(view3d, right, column_shares=[3, 2]),
-        rrb.TimePanel(timeline=TIMELINE),
+        rrb.Horizontal(_view3d(), right, column_shares=[3, 2]),
+        rrb.TimePanel(timeline=TIMELINE, state="collapsed"),
         collapse_panels=True,
+    )
+
+
+def _view3d():
+    import rerun.blueprint as rrb
+
+    return rrb.Spatial3DView(
+        name="Vehicle", origin="/world",
+        eye_controls=rrb.EyeControls3D(tracking_entity="/world/chassis"),
     )
 
 
@@ -626,7 +633,6 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
                conventional_loss_power_W: np.ndarray | None = None,
                exaggerate: float = 1.0,
                force_scale_m_per_N: float = DEFAULT_FORCE_SCALE_M_PER_N,
-               road_length_m: float | None = None,
                title: str | None = None) -> RecordStats:
     """Write a Rerun recording of a run to ``path`` (atomically) and return what it holds.
 
@@ -644,7 +650,6 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
         ``loss_power_W`` and, integrated, in ``rolling_loss_kJ``.
     exaggerate : factor on toe and camber in the 3D drawing (>= 1 typically; 1 = true).
     force_scale_m_per_N : arrow length per newton of tyre force [m/N].
-    road_length_m : length of road to draw [m] (default: the frames' travel + 20 m).
     title : recording name shown in the viewer.
     """
     import rerun as rr
@@ -697,8 +702,7 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
                              strict=True)
             entities.append(entity)
         if frames is not None and len(frames):
-            entities += _send_scene(rec, frames, ts, exaggerate, force_scale_m_per_N,
-                                    road_length_m)
+            entities += _send_scene(rec, frames, ts, exaggerate, force_scale_m_per_N)
         rec.flush()
         rec.disconnect()
         # mkstemp makes the temporary file private (0600); a recording is for sharing.
@@ -726,8 +730,7 @@ def _changed_rows(*arrays: np.ndarray) -> np.ndarray:
     return np.flatnonzero(diff)
 
 
-def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
-                road_length_m: float | None) -> list[str]:
+def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float) -> list[str]:
     import rerun as rr
     from rerun._baseclasses import ComponentColumn
 
@@ -834,16 +837,24 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
                          vectors=f_c[keep].reshape(-1, 3)).partition(np.full(len(keep), 4)))
     entities.append(ent)
 
-    # Road: static edges and centre dashes along the travel.
-    x0 = float(np.min(x_c[:, 0])) - 10.0
-    x1 = float(np.max(x_c[:, 0])) + 10.0 if road_length_m is None else x0 + road_length_m
+    # Road: a 16 m piece of road (edges, centre dashes every 4 m) that jumps forward by one
+    # dash period when the car has driven one; the dashes land where the previous ones
+    # were, so the road looks fixed and endless, while the scene stays a car's size (the
+    # viewer frames the camera on it) instead of the cycle's 10-17 km.
     z_road = float(np.mean(cp[0, :, 2]))
-    edge = 2.0
-    dashes = np.arange(np.floor(x0 / 10.0) * 10.0, x1, 10.0)
-    road = [np.array([[x0, s * edge, z_road], [x1, s * edge, z_road]]) for s in (-1.0, 1.0)]
-    road += [np.array([[d, 0.0, z_road], [d + 3.0, 0.0, z_road]]) for d in dashes]
-    rec.log("world/road", rr.LineStrips3D(road, colors=[(60, 60, 60)] * 2 + [(200, 200, 60)] * len(dashes),
-                                          radii=0.02), static=True)
+    period, half_len, edge = ROAD_DASH_PERIOD_M, ROAD_HALF_LENGTH_M, ROAD_HALF_WIDTH_M
+    dashes = np.arange(-half_len, half_len, period)
+    road = [np.array([[-half_len, s * edge, z_road], [half_len, s * edge, z_road]])
+            for s in (-1.0, 1.0)]
+    road += [np.array([[d, 0.0, z_road], [d + period / 2, 0.0, z_road]]) for d in dashes]
+    rec.log("world/road", rr.LineStrips3D(road, colors=[(60, 60, 60)] * 2
+                                          + [(200, 200, 60)] * len(dashes), radii=0.02),
+            static=True)
+    shift = np.floor(x_c[:, 0] / period) * period
+    shift_xyz = np.stack([shift, np.zeros(n), np.zeros(n)], axis=-1).astype(np.float32)
+    keep = _changed_rows(shift_xyz)
+    rec.send_columns("world/road", indexes=[rr.TimeColumn(TIMELINE, duration=t_frames[keep])],
+                     columns=rr.Transform3D.columns(translation=shift_xyz[keep]), strict=True)
     entities.append("world/road")
     return entities
 
