@@ -195,6 +195,7 @@ class Driver:
         # anti-windup: the integrator never asks for more than this force
         self._int_max = 0.3 * p.mass_kg * G_MPS2
         self.last_target_mps = 0.0
+        self.holding = False   # True while the driver holds the car at a standstill
 
     def reset(self) -> None:
         self._integral = 0.0
@@ -209,7 +210,9 @@ class Driver:
         self.last_target_mps = v_ref
         if tr.standing(t_s) and v_mps < 0.5:
             self._integral = 0.0
+            self.holding = True
             return 0.0, self.params.hold_brake_Nm
+        self.holding = False
         err = v_ref - v_mps
         # feedforward acceleration: the trace's mean slope over [t, t + 2 t_p], so that a
         # step in the trace's acceleration is met with a ramp centred t_p ahead (the plant

@@ -231,6 +231,10 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     saved_solimp = model.dof_solimp.copy()
     saved_solref = model.dof_solref.copy()
     saved_applied = data.qfrc_applied.copy()
+    saved_limited = model.jnt_limited.copy()
+    saved_jsolimp = model.jnt_solimp.copy()
+    saved_jsolref = model.jnt_solref.copy()
+    saved_range = model.jnt_range.copy()
     # The brake is MuJoCo's dry friction at the spin hinge. Its soft-constraint default
     # (solimp 0.9, solref 0.02 s) lets a braked wheel creep under load (14 mm/s on a 3 %
     # grade, measured); a near-hard impedance and a short time constant (>= 2 dt, as the
@@ -239,6 +243,11 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         model.dof_solimp[k][0] = model.dof_solimp[k][1] = 0.9999
         model.dof_solref[k][0] = max(0.004, 2.0 * dt)
         model.dof_solref[k][1] = 1.0
+    # the parking lock (a joint limit, below) as stiff as the time step allows
+    for j in tyres.spin_joint:
+        model.jnt_solimp[j][0] = model.jnt_solimp[j][1] = 0.9999
+        model.jnt_solref[j][0] = max(0.004, 2.0 * dt)
+        model.jnt_solref[j][1] = 1.0
     try:
         set_drive(0.0)
         set_brakes(driver_params.hold_brake_Nm)
@@ -266,6 +275,14 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         drive_cmd = 0.0
         brake_cmd = driver_params.hold_brake_Nm
         drive_tq = tyres.drive_torque_Nm   # the tyre element applies it (reaction on the body)
+        locked = [False] * max(4, n_w)
+        lock_speed = 0.02   # rad/s: the wheel has stopped
+        lock_gap = 1e-4     # rad: 0.035 mm at the tread
+        qpos = data.qpos
+        spin_jnt = tyres.spin_joint
+        spin_qadr = [int(model.jnt_qposadr[j]) for j in spin_jnt]
+        jnt_range = model.jnt_range
+        jnt_limited = model.jnt_limited
         qfrc_damper = data.qfrc_damper
         qfrc_constraint = data.qfrc_constraint
         s_brake = s_cons = s_damp = 0.0
@@ -287,6 +304,19 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                 for i in range(n_w):
                     drive_tq[i] = drive_cmd * drive_share[i]
                     frictionloss[spin_dof[i]] = brake_cmd * brake_share[i]
+                if driver.holding:
+                    # parking lock: once a held wheel has stopped, a joint limit pins it
+                    # (a position constraint, so it cannot creep as dry friction does)
+                    for i in range(n_w):
+                        if not locked[i] and abs(spin_qvel[i][0]) < lock_speed:
+                            q = float(qpos[spin_qadr[i]])
+                            jnt_range[spin_jnt[i]] = (q - lock_gap, q + lock_gap)
+                            jnt_limited[spin_jnt[i]] = 1
+                            locked[i] = True
+                elif locked[0] or locked[1] or locked[2] or locked[3]:
+                    for i in range(n_w):
+                        jnt_limited[spin_jnt[i]] = 0
+                        locked[i] = False
             tyres.apply(dt)
             if cd > 0.0:
                 fd = -cd * v * abs(v)
@@ -340,6 +370,10 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         model.dof_frictionloss[:] = saved_frictionloss
         model.dof_solimp[:] = saved_solimp
         model.dof_solref[:] = saved_solref
+        model.jnt_limited[:] = saved_limited
+        model.jnt_solimp[:] = saved_jsolimp
+        model.jnt_solref[:] = saved_jsolref
+        model.jnt_range[:] = saved_range
         data.qfrc_applied[:] = saved_applied
         tyres.clear()
 
