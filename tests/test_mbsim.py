@@ -184,19 +184,19 @@ def test_run_plot_writes_fig3_for_multibody(tmp_path):
 
 
 def test_suv_waits_at_a_red_light_without_creep_or_chatter():
-    """The MJCF SUV drives off, stops, and waits 15 s braked: it moves < 1 mm and the
-    speed settles to zero (no chatter)."""
+    """The MJCF SUV drives off, stops, and waits 40 s braked: after the stop's rocking it
+    moves less than 0.1 mm (issue: 1 mm) and the speed settles to zero (no chatter)."""
     from mjroll.multibody.model import load_model
 
     m, _ = load_model()
     d = mujoco.MjData(m)
-    trace = Trace([0, 1, 6, 11, 26], [0, 0, 8, 0, 0])
+    trace = Trace([0, 1, 6, 11, 51], [0, 0, 8, 0, 0])
     run = simulate_cycle(m, d, trace, get_model("constant").fast(),
                          driver_params=DriverParams(mass_kg=1936.0, wheel_radius_m=0.347),
                          options=SimOptions(settle_s=0.5, timestep_s=0.004, road_z_m=0.0))
     s = run.series
-    wait = s["time_s"] >= 13.0
+    wait = s["time_s"] >= 15.0
     x = s["x_m"][wait]
-    assert x.max() - x.min() < 1e-3
+    assert x.max() - x.min() < 1e-4
     late = s["time_s"] >= 18.0
     assert np.abs(s["speed_mps"][late]).max() < 1e-3
