@@ -109,7 +109,9 @@ def _ok(results: pd.DataFrame, model: str) -> pd.DataFrame:
 
 
 def _cycle_key(name: str) -> str:
-    return str(name).lower().replace("-", "")
+    from mjroll.cycles import builtin_name
+
+    return builtin_name(str(name)) or str(name).lower()
 
 
 def _at(rows: pd.DataFrame, toe: float, camber: float) -> pd.DataFrame:
@@ -188,7 +190,7 @@ def finding_dynamics(results: pd.DataFrame, models: list[str],
         if len(diffs) < 2:
             verdicts[m] = Verdict("n/a", None)
             continue
-        ftp = [c for c in diffs if _cycle_key(c) in ("ftp75", "ftp")]
+        ftp = [c for c in diffs if _cycle_key(c) == "ftp75"]
         smallest = min(diffs, key=diffs.get)
         ftp_smallest = bool(ftp) and smallest == ftp[0]
         dyn = {c: dynamics.get(_cycle_key(c), {}).get("accel_rms_mps2", np.nan) for c in diffs}
