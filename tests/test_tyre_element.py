@@ -141,7 +141,7 @@ def test_negative_camber_is_measured_and_mapped_to_the_tyre_convention():
     def fast(fz, v, a, g):
         seen.append(g)
         return 0.0, 0.0, 0.0, 0.0
-    ts = TyreSet(m, d, wheels, chassis, fast)
+    ts = TyreSet(m, d, wheels, chassis, fast, mirror=False)
     seen.clear()
     mujoco.mj_step1(m, d)
     ts.apply(0.0)
@@ -186,6 +186,36 @@ def test_multi_rate_tyre_evaluation_counts_and_accuracy():
         run = simulate_cycle(m, d, trace, counting, driver_params=_driver(),
                              options=SimOptions(settle_s=0.0, tyre_eval_every=every))
         n_steps = round(17.0 / m.opt.timestep) + 1
-        assert len(calls) == pytest.approx(4 * n_steps / every + 5, abs=6)  # + probe, audit
+        if every == 4:   # one wheel per step (+ probe, audit start)
+            assert len(calls) == pytest.approx(n_steps + 5, abs=6)
+        else:            # four per step, less the right wheels that mirror their partner
+            assert 2 * n_steps <= len(calls) <= 4 * n_steps + 5
         losses[every] = run.summary["rolling_loss_J"]
     assert losses[4] == pytest.approx(losses[1], rel=1e-4)
+
+
+def test_mirror_reuse_changes_nothing_but_the_call_count():
+    """Straight driving with symmetric toe: right wheels reuse their left partner's tyre
+    evaluation (F_y, M_z negated); the run is the same to round-off."""
+    import mjroll.multibody.tyre_element as te
+
+    trace = Trace([0.0, 1.0, 6.0, 9.0, 12.0], [0.0, 0.0, 10.0, 10.0, 0.0])
+    out = {}
+    for mirror in (False, True):
+        m, d = tc.build(toe_deg=0.3, camber_deg=-0.5)
+        chassis, wheels = find_vehicle_parts(m)
+        mujoco.mj_forward(m, d)
+        ts = te.TyreSet(m, d, wheels, chassis, _linear_tyre(), mirror=mirror)
+        assert ts.mirror == mirror
+        dt = m.opt.timestep
+        for _ in range(2000):
+            mujoco.mj_step1(m, d)
+            for c, b, j in wheels:
+                ts.drive_torque_Nm[wheels.index((c, b, j))] = 150.0
+            ts.apply(dt)
+            mujoco.mj_step2(m, d)
+        out[mirror] = (sum(ts.loss_sum_W), ts.mirror_hits, float(d.qpos[0]))
+    assert out[False][1] == 0
+    assert out[True][1] > 1000                      # most right-wheel calls were reused
+    assert out[True][0] == pytest.approx(out[False][0], rel=1e-9)
+    assert out[True][2] == pytest.approx(out[False][2], rel=1e-9)

@@ -113,7 +113,7 @@ class TyreSet:
     """
 
     def __init__(self, model, data, wheels, chassis_body_id, fast, params=None,
-                 road_z_m: float = 0.0, eval_every: int = 1):
+                 road_z_m: float = 0.0, eval_every: int = 1, mirror: bool = True):
         self.params = params or TyreElementParams()
         self.fast = fast
         # Multi-rate option: the tyre model (fast path) is evaluated for each wheel every
@@ -123,6 +123,9 @@ class TyreSet:
         self.eval_every = max(1, int(eval_every))
         self._count = 0
         self._hold = [(0.0, 0.0, 0.0, 0.0)] * len(wheels)
+        self.mirror_hits = 0   # right wheels that reused their left partner's evaluation
+        # the pairs (0, 1), (2, 3) must be left/right partners for the mirror reuse
+        self.mirror = bool(mirror) and [w[0] for w in wheels] == list(CORNERS)
         # a loss-only tyre model (no lateral force) still needs a cornering force to keep
         # the car on its line: then a linear C_alpha(F_z) is used for F_y (no loss of its own
         # in the model's loss; the slip power still shows in the energy audit)
@@ -226,6 +229,10 @@ class TyreSet:
             self._count = count + 1
         state = self._state
         lsum = self.loss_sum_W
+        mirror_ok = False
+        use_mirror = self.mirror
+        m_fz = m_v = m_a = m_g = 0.0
+        m_out = (0.0, 0.0, 0.0, 0.0)
         xanchor, xaxis, cvel, xipos, xfrc = (self._xanchor, self._xaxis, self._cvel,
                                              self._xipos, self._xfrc)
         for i in range(self.n):
@@ -309,7 +316,22 @@ class TyreSet:
             sg = -(d0 * -xt1 + d1 * xt0)         # -d . y_t
             gamma = math.asin(sg if sg < 1.0 else 1.0)
             if every == 1 or (count + i) % every == 0:
-                frr, fy, mz, loss = fast(fz, aVx, alpha, gamma)
+                # A right wheel whose inputs mirror its left partner's (same load and speed,
+                # opposite slip angle and camber, to round-off) reuses that evaluation with
+                # F_y and M_z negated: the tyre interface guarantees F_y(-a,-g) = -F_y(a,g)
+                # and an even loss. Driving straight, the symmetric car halves its tyre-model
+                # calls; the error is the model's slope times the tolerance (< 1e-7 N).
+                if (i & 1 and mirror_ok and abs(fz - m_fz) <= 1e-9 * m_fz
+                        and abs(aVx - m_v) <= 1e-9 * m_v + 1e-12
+                        and abs(alpha + m_a) <= 1e-12 and abs(gamma + m_g) <= 1e-12):
+                    frr, fy, mz, loss = m_out[0], -m_out[1], -m_out[2], m_out[3]
+                    self.mirror_hits += 1
+                else:
+                    frr, fy, mz, loss = fast(fz, aVx, alpha, gamma)
+                    if use_mirror and not i & 1:
+                        m_fz, m_v, m_a, m_g = fz, aVx, alpha, gamma
+                        m_out = (frr, fy, mz, loss)
+                        mirror_ok = True
                 if every > 1:
                     ifz = 1.0 / fz if fz > 0.0 else 0.0
                     hold[i] = (frr * ifz, fy * ifz, mz * ifz,
