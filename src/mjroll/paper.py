@@ -421,9 +421,11 @@ def fig03_dynamic_alignment(result):
     t = ts["time_s"].to_numpy()
     ax[0].plot(t, ts["speed_mps"].to_numpy() * 3.6, lw=0.8)
     ax[0].set_ylabel("speed [km/h]")
-    for w in sweep.WHEELS:
-        ax[1].plot(t, ts[f"camber_{w}_deg"], lw=0.7, label=w)
-        ax[2].plot(t, ts[f"toe_{w}_deg"], lw=0.7, label=w)
+    # right wheels dashed: in straight-line driving they mirror the left ones
+    for w, colour in zip(sweep.WHEELS, ("tab:blue", "tab:blue", "tab:red", "tab:red")):
+        style = {"color": colour, "lw": 0.8, "ls": "--" if w[1] == "R" else "-", "label": w}
+        ax[1].plot(t, ts[f"camber_{w}_deg"], **style)
+        ax[2].plot(t, ts[f"toe_{w}_deg"], **style)
     ax[1].set_ylabel("camber [deg]")
     ax[2].set_ylabel("toe [deg]")
     ax[2].set_xlabel("time [s]")
