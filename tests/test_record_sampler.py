@@ -125,3 +125,37 @@ def test_scene_entities_and_values(sampled):
            for a in b.column("Arrows3D:vectors").to_pylist()]
     np.testing.assert_allclose(np.array(vec[0])[:, 2], 0.4, atol=1e-6)
     np.testing.assert_allclose(np.array(vec[0])[:, 0], 0.01, atol=1e-6)
+
+
+def test_suv_model_hardpoints_give_every_suspension_strip(tmp_path):
+    """The MJCF SUV's site names match the strips the recorder draws (names are the
+    contract between mjcf/suv.xml and mjroll.record)."""
+    from mjroll.resources import data_file
+
+    try:
+        path = data_file("mjcf", "suv.xml")
+    except FileNotFoundError:
+        pytest.skip("mjcf/suv.xml not in this tree")
+    model = mujoco.MjModel.from_xml_path(str(path))
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    sampler = record.FrameSampler(50.0)
+    sampler.bind(model)
+    sampler.sample(data, 0.0)
+    frames = sampler.frames()
+    parts = {}
+    for corner, part, _ in frames.suspension_strips():
+        parts.setdefault(corner, []).append(part)
+    # McPherson front: arm, strut, upright, tie rod; double wishbone rear: two arms, upright,
+    # toe link, damper, spring.
+    for w in ("FL", "FR"):
+        assert sorted(parts[w]) == ["lca", "strut", "tierod", "upright"]
+    for w in ("RL", "RR"):
+        assert sorted(parts[w]) == ["lca", "shock", "spring", "tierod", "uca", "upright"]
+    # Left and right mirror each other in the design pose (y -> -y), in the chassis frame.
+    names = frames.site_names
+    pos = dict(zip(names, frames.site_pos_m[0]))
+    for n in names:
+        if n.endswith("_FL") and n.replace("_FL", "_FR") in pos:
+            np.testing.assert_allclose(pos[n] * (1, -1, 1), pos[n.replace("_FL", "_FR")],
+                                       atol=1e-6)
