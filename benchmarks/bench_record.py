@@ -53,7 +53,7 @@ def bench_model(model: str, cycle: str, rate_hz: float, tmp: Path, repeats: int)
         base_c.append(c)
         sampler = record.FrameSampler(rate_hz)
 
-        def go():
+        def go(sampler=sampler):
             if model == "multibody":
                 res = run_multibody_sampled(cycle, sampler)
             else:
@@ -100,7 +100,7 @@ class _SamplingMujoco:
 
 def run_multibody_sampled(cycle, sampler, **kw):
     """``run_cycle(cycle, "multibody")`` with the sampler filled (see _SamplingMujoco)."""
-    import mjroll.multibody.sim as sim
+    from mjroll.multibody import sim
     from mjroll.vehicle import default_vehicle
 
     options = {"frame_sampler": sampler}

@@ -9,10 +9,10 @@ import pandas as pd
 import pytest
 
 rr = pytest.importorskip("rerun")
-from rerun.chunk import RrdReader  # noqa: E402
+from rerun.chunk import RrdReader
 
-from mjroll import record  # noqa: E402
-from mjroll.record import WHEELS  # noqa: E402
+from mjroll import record
+from mjroll.record import WHEELS
 
 
 def read_back(path):
@@ -108,7 +108,7 @@ def test_toe_equals_timeseries(halfcar_recording):
 
 
 def test_speed_in_kmh_and_cumulative_loss(halfcar_recording):
-    ts, conv, *_, data = halfcar_recording
+    ts, *_, data = halfcar_recording
     _, speed = column(data["/series/speed_kmh"]["temporal"], "Scalars:scalars")
     np.testing.assert_allclose(np.array(speed)[:, 0], ts["speed_target_mps"] * 3.6)
     t, loss = column(data["/series/rolling_loss_kJ"]["temporal"], "Scalars:scalars")

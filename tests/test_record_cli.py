@@ -7,10 +7,10 @@ import pandas as pd
 import pytest
 
 pytest.importorskip("rerun")
-from rerun.chunk import RrdReader  # noqa: E402
+from rerun.chunk import RrdReader
 
-from mjroll.cli import main  # noqa: E402
-from mjroll.record import WHEELS  # noqa: E402
+from mjroll.cli import main
+from mjroll.record import WHEELS
 
 
 @pytest.fixture(scope="module")

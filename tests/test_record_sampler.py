@@ -7,10 +7,10 @@ import pytest
 
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("rerun")
-from rerun.chunk import RrdReader  # noqa: E402
+from rerun.chunk import RrdReader
 
-from mjroll import record  # noqa: E402
-from mjroll.record import WHEELS  # noqa: E402
+from mjroll import record
+from mjroll.record import WHEELS
 
 CORNER_POS = {"FL": (1.3, 0.8), "FR": (1.3, -0.8), "RL": (-1.5, 0.8), "RR": (-1.5, -0.8)}
 
@@ -87,7 +87,7 @@ def test_sampling_grid(sampled):
 
 
 def test_sampled_poses_are_the_states_at_the_sample_times(sampled):
-    frames, _, v, omega, t0, truth = sampled
+    frames, _, _, omega, _, truth = sampled
     np.testing.assert_array_equal(frames.chassis_pos_m, [x[0] for x in truth])
     np.testing.assert_array_equal(frames.wheel_quat_wxyz, [x[1] for x in truth])
     np.testing.assert_array_equal(frames.site_pos_m, [x[2] for x in truth])
@@ -107,7 +107,7 @@ def test_sampled_poses_are_the_states_at_the_sample_times(sampled):
 
 
 def test_scene_entities_and_values(sampled):
-    frames, path, v, omega, t0, _ = sampled
+    _, path, *_ = sampled
     batches = {}
     for ch in RrdReader(path).stream():
         if not ch.is_static:

@@ -47,9 +47,9 @@ from __future__ import annotations
 
 import math
 import os
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Iterable, Sequence
 
 import numpy as np
 
@@ -69,7 +69,7 @@ WHEEL_COLORS = {"FL": (31, 119, 180), "FR": (255, 127, 14), "RL": (44, 160, 44),
                 "RR": (214, 39, 40)}
 
 # Suspension parts as line strips between hardpoints (site names without the corner suffix),
-# McPherson front / double-wishbone rear (see /work/shared/reference/hardpoints.md). A strip
+# McPherson front / double-wishbone rear (the names of mjroll.multibody.hardpoints). A strip
 # is drawn for a corner only when all of its sites exist, so a model that names fewer points
 # still records what it has.
 SUSPENSION_STRIPS: tuple[tuple[str, tuple[str, ...]], ...] = (
@@ -258,7 +258,9 @@ class FrameSampler:
                 new[: self._n] = old[: self._n]
             return new
 
-        g = lambda name, shape: grow(getattr(self, name, None), shape)  # noqa: E731
+        def g(name, shape):
+            return grow(getattr(self, name, None), shape)
+
         self._t = g("_t", ())
         self._cpos = g("_cpos", (3,))
         self._cquat = g("_cquat", (4,))
@@ -439,8 +441,11 @@ def halfcar_frames(timeseries, vehicle=None, rate_hz: float = DEFAULT_RATE_HZ) -
     ts = timeseries
     t_src = np.asarray(ts["time_s"], dtype=float)
     t = np.arange(0.0, t_src[-1] + 1e-9, 1.0 / rate_hz)
-    col = lambda name, default=0.0: (np.interp(t, t_src, np.asarray(ts[name], float))  # noqa: E731
-                                     if name in ts else np.full(len(t), default))
+    def col(name, default=0.0):
+        if name in ts:
+            return np.interp(t, t_src, np.asarray(ts[name], float))
+        return np.full(len(t), default)
+
     speed = np.asarray(ts["speed_mps"], dtype=float)
     dist_src = np.concatenate([[0.0], np.cumsum(0.5 * (speed[1:] + speed[:-1]) * np.diff(t_src))])
     dist = np.interp(t, t_src, dist_src)
@@ -876,7 +881,19 @@ def record_from_result(path: str | os.PathLike, result, *, frames: Frames | None
     return record_run(path, ts, frames=frames, exaggerate=exaggerate, title=title)
 
 
-__all__ = ["Frames", "FrameSampler", "RecordStats", "record_run", "record_from_result",
-           "halfcar_frames", "cumulative_energy_J",
-           "default_blueprint", "exaggerate_wheel_rotation", "quat_to_matrix",
-           "matrix_to_quat_xyzw", "WHEELS", "TIMELINE", "DEFAULT_RATE_HZ"]
+__all__ = [
+    "DEFAULT_RATE_HZ",
+    "TIMELINE",
+    "WHEELS",
+    "FrameSampler",
+    "Frames",
+    "RecordStats",
+    "cumulative_energy_J",
+    "default_blueprint",
+    "exaggerate_wheel_rotation",
+    "halfcar_frames",
+    "matrix_to_quat_xyzw",
+    "quat_to_matrix",
+    "record_from_result",
+    "record_run",
+]
