@@ -71,7 +71,7 @@ def main():
     ap.add_argument("--dt", type=float, default=0.004)
     ap.add_argument("--tyre", default="ebm")
     ap.add_argument("--halving", action="store_true")
-    ap.add_argument("--tyre-every", type=int, default=1)
+    ap.add_argument("--tyre-every", type=int, default=4)
     ap.add_argument("--all-cycles", action="store_true")
     a = ap.parse_args()
     cycles = ["nedc", "ftp75", "hwfet", "wltc", "us06"] if a.all_cycles else [a.cycle]

@@ -468,7 +468,7 @@ class _Recorder:
 
 # --------------------------------------------------------------------------------------------
 DEFAULT_TIMESTEP_S = 0.004  # see docs/multibody_sim.md: halving it changes the loss < 0.01 %
-DEFAULT_TYRE_EVAL_EVERY = 1
+DEFAULT_TYRE_EVAL_EVERY = 4  # docs/multibody_sim.md: FTP-75 loss changes by 3e-7
 
 
 def simulate(cycle, vehicle, tyre, alignment, options=None):
