@@ -40,6 +40,9 @@ def test_tracking_on_ftp75_segment(ftp_run):
     assert s["tracking_max_abs_kmh"] <= 0.5
     assert s["tracking_rms_kmh"] <= 0.1
     assert ftp_run.series["speed_mps"].max() > 12.0   # the segment reaches 50 km/h
+    # the summary's tracking is taken at the 100 Hz control rate: it bounds the 10 Hz samples
+    sampled = np.abs(ftp_run.series["speed_mps"] - ftp_run.series["target_speed_mps"]).max()
+    assert s["tracking_max_abs_kmh"] >= sampled * 3.6 - 1e-9
 
 
 def test_energy_balance_closes(ftp_run):

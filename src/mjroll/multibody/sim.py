@@ -33,7 +33,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
-from mjroll.driver import Driver, DriverParams, Trace, tracking_stats
+from mjroll.driver import Driver, DriverParams, Trace
 from mjroll.energy import EnergyAudit
 from mjroll.errors import InputError, SimulationError
 from mjroll.multibody.tyre_element import CORNERS, TyreElementParams, TyreSet
@@ -286,6 +286,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         qfrc_damper = data.qfrc_damper
         qfrc_constraint = data.qfrc_constraint
         s_brake = s_cons = s_damp = 0.0
+        trk_sq = trk_max = 0.0
+        trk_n = 0
         dot = np.dot
         tyres.sum_p[:] = [0.0] * len(tyres.sum_p)
         tyres.loss_sum_W[:] = [0.0] * n_w
@@ -301,6 +303,11 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
             v = lin[0] * hx + lin[1] * hy
             if step % ctl_every == 0:
                 drive_cmd, brake_cmd = driver.command(t, v, dt * ctl_every)
+                err = v - driver.last_target_mps   # tracking at the control rate
+                trk_sq += err * err
+                trk_n += 1
+                if abs(err) > trk_max:
+                    trk_max = abs(err)
                 for i in range(n_w):
                     drive_tq[i] = drive_cmd * drive_share[i]
                     frictionloss[spin_dof[i]] = brake_cmd * brake_share[i]
@@ -378,7 +385,9 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         tyres.clear()
 
     series = rec.arrays()
-    track = tracking_stats(series["time_s"], series["speed_mps"], series["target_speed_mps"])
+    # tracking at the control rate (every driver update), not only at the output samples
+    track = {"tracking_max_abs_kmh": trk_max * 3.6,
+             "tracking_rms_kmh": math.sqrt(trk_sq / trk_n) * 3.6 if trk_n else 0.0}
     sim_s = t1 - t0
     distance = float(np.trapezoid(series["speed_mps"], series["time_s"])) if len(speeds) > 1 else 0.0
     summary = {
