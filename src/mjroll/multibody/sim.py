@@ -287,12 +287,12 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         qfrc_constraint = data.qfrc_constraint
         s_brake = s_cons = s_damp = 0.0
         trk_sq = trk_max = 0.0
+        out_trace = Trace(trace._t, trace._v)   # own cursor for the output samples
         trk_n = 0
         dot = np.dot
         tyres.sum_p[:] = [0.0] * len(tyres.sum_p)
         tyres.loss_sum_W[:] = [0.0] * n_w
         speeds = []
-        targets = []
         wall0 = _time.perf_counter()
         t = t0
         for step in range(n_steps + 1):
@@ -342,12 +342,14 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                 gap = loop_closure_gap_m(model, data)
                 if gap > closure_max:
                     closure_max = gap
-                _health(data, t, v, driver.last_target_mps, gap, opt, n_w, spin_qvel)
-                rec.record(t, v, driver.last_target_mps, float(chassis_xpos[0]), R,
-                           float(data.xipos[chassis][2])
-                           - chassis_z0, tyres, drive_cmd, brake_cmd)
+                v_ref = out_trace.speed(t)   # exact target at the sample time
+                if abs(v - v_ref) > trk_max:
+                    trk_max = abs(v - v_ref)
+                _health(data, t, v, v_ref, gap, opt, n_w, spin_qvel)
+                rec.record(t, v, v_ref, float(chassis_xpos[0]), R,
+                           float(data.xipos[chassis][2]) - chassis_z0, tyres, drive_cmd,
+                           brake_cmd)
                 speeds.append(v)
-                targets.append(driver.last_target_mps)
             if step == n_steps:
                 break
             mujoco.mj_step2(model, data)
