@@ -297,11 +297,14 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         t = t0
         for step in range(n_steps + 1):
             # mj_step1 has run for this state (at the loop start, or at the end of the last step)
-            R = chassis_xmat.tolist()
-            hx, hy = R[0], R[3]
-            lin = qv_lin.tolist()
-            v = lin[0] * hx + lin[1] * hy
-            if step % ctl_every == 0:
+            ctl = step % ctl_every == 0
+            out = step % out_every == 0
+            if ctl or out or cd > 0.0:
+                R = chassis_xmat.tolist()
+                hx, hy = R[0], R[3]
+                lin = qv_lin.tolist()
+                v = lin[0] * hx + lin[1] * hy
+            if ctl:
                 drive_cmd, brake_cmd = driver.command(t, v, dt * ctl_every)
                 err = v - driver.last_target_mps   # tracking at the control rate
                 trk_sq += err * err
@@ -338,7 +341,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
             s_brake += p_brake
             s_cons += dot(qfrc_constraint, qvel) - p_brake
             s_damp += dot(qfrc_damper, qvel)
-            if step % out_every == 0:
+            if out:
                 gap = loop_closure_gap_m(model, data)
                 if gap > closure_max:
                     closure_max = gap
