@@ -81,11 +81,13 @@ def test_bad_rerun_options_exit_2(short_cycle, tmp_path, capsys, args, message):
     assert not (tmp_path / "x.rrd").exists()
 
 
-@pytest.mark.parametrize("target", ["dir", "name.txt"])
+@pytest.mark.parametrize("target", ["dir", "name.txt", "afile/x.rrd"])
 def test_bad_rerun_path_exit_2_before_running(short_cycle, tmp_path, capsys, target):
     dest = tmp_path / target
     if target == "dir":
         dest.mkdir()
+    if target.startswith("afile"):
+        (tmp_path / "afile").write_text("not a directory\n")
     status = main(["run", str(short_cycle), "--out", str(tmp_path / "o"), "--rerun", str(dest)])
     assert status == 2
     err = capsys.readouterr().err.strip().splitlines()

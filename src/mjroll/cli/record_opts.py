@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 import sys
 from pathlib import Path
 
@@ -61,6 +62,15 @@ def prepare_rerun(args, options: dict):
         raise InputError(f"{path!r} does not end in .rrd", source="--rerun")
     if p.parent.exists() and not p.parent.is_dir():
         raise InputError(f"{p.parent} is not a directory", source="--rerun")
+    # Fail before the run, not after it: the directory must exist (or be creatable) and
+    # take a new file.
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create {p.parent}: {exc.strerror or exc}",
+                         source="--rerun") from None
+    if not os.access(p.parent, os.W_OK | os.X_OK):
+        raise InputError(f"cannot write into {p.parent}", source="--rerun")
     sampler = FrameSampler(args.rerun_rate)
     options["frame_sampler"] = sampler
     return {"path": p, "sampler": sampler, "rate_hz": args.rerun_rate,
@@ -75,8 +85,12 @@ def finish_rerun(ctx, result, args=None):
 
     sampler = ctx["sampler"]
     frames = sampler.frames() if len(sampler) else None
-    stats = record_from_result(ctx["path"], result, frames=frames, rate_hz=ctx["rate_hz"],
-                               exaggerate=ctx["exaggerate"])
+    try:
+        stats = record_from_result(ctx["path"], result, frames=frames, rate_hz=ctx["rate_hz"],
+                                   exaggerate=ctx["exaggerate"])
+    except OSError as exc:
+        raise InputError(f"cannot write the recording: {exc.strerror or exc}",
+                         source=str(ctx["path"])) from None
     if args is None or not getattr(args, "json", False):
         print(f"  wrote {stats.path} ({stats.file_size_bytes / 1e6:.1f} MB, {stats.n_frames} "
               f"frames); open it with: rerun {stats.path}", file=sys.stderr)
