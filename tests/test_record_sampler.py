@@ -159,3 +159,22 @@ def test_suv_model_hardpoints_give_every_suspension_strip(tmp_path):
         if n.endswith("_FL") and n.replace("_FL", "_FR") in pos:
             np.testing.assert_allclose(pos[n] * (1, -1, 1), pos[n.replace("_FL", "_FR")],
                                        atol=1e-6)
+
+
+def test_rebinding_starts_a_new_recording():
+    model = mujoco.MjModel.from_xml_string(model_xml())
+    data = mujoco.MjData(model)
+    mujoco.mj_forward(model, data)
+    sampler = record.FrameSampler(rate_hz=10.0, duration_s=0.05)
+    sampler.bind(model)
+    for t in (0.0, 0.1, 0.1, 0.2):   # the repeated 0.1 s is ignored
+        sampler.sample(data, t)
+    assert len(sampler) == 3 and sampler.next_time_s == pytest.approx(0.3, abs=1e-5)
+    sampler.bind(model)
+    assert len(sampler) == 0 and sampler.next_time_s == 0.0
+    sampler.sample(data, 5.0)
+    assert len(sampler.frames()) == 1
+    with pytest.raises(RuntimeError, match="bind"):
+        record.FrameSampler().sample(data, 0.0)
+    with pytest.raises(ValueError, match="rate_hz"):
+        record.FrameSampler(rate_hz=0.0)

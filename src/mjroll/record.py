@@ -243,8 +243,11 @@ class FrameSampler:
             self.wheel_radius_m = float(wheel_radius_m)
         if wheel_width_m is not None:
             self.wheel_width_m = float(wheel_width_m)
-        self._alloc(self._capacity)
+        # A new model starts a new recording: fresh buffers of its own shapes.
         self._n = 0
+        for name in ("_t", "_cpos", "_cquat", "_wpos", "_wquat", "_spos", "_cp", "_f"):
+            self.__dict__.pop(name, None)
+        self._alloc(self._capacity)
         self.next_time_s = 0.0
         self._bound = True
 
