@@ -713,10 +713,6 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
             entities += _send_scene(rec, frames, ts, exaggerate, force_scale_m_per_N)
         rec.flush()
         rec.disconnect()
-        # mkstemp makes the temporary file private (0600); a recording is for sharing.
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)
         size = os.path.getsize(tmp)
     return RecordStats(path=str(final), n_series_samples=len(t),
                        n_frames=len(frames) if frames is not None else 0,
