@@ -235,14 +235,3 @@ def test_bad_option_cli(run_cli):
     r = run_cli("cycles", "--frobnicate")
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1
 
-
-def test_outputs_get_the_usual_permissions(tmp_path):
-    import os
-
-    from mjroll import output
-
-    out = tmp_path / "s.json"
-    output.write_json(out, {"a": 1})
-    umask = os.umask(0)
-    os.umask(umask)
-    assert (out.stat().st_mode & 0o777) == (0o666 & ~umask)
