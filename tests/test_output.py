@@ -18,7 +18,9 @@ def test_outputs_get_the_usual_permissions(tmp_path):
 def test_failed_write_leaves_nothing_and_keeps_the_old_file(tmp_path):
     out = tmp_path / "summary.json"
     output.write_json(out, {"old": True})
-    with pytest.raises(ValueError):
-        output.write_json(out, {"bad": float("nan")})  # allow_nan=False refuses mid-write
+    with pytest.raises(KeyboardInterrupt):
+        with output.atomic_path(out) as tmp:
+            tmp.write_text('{"half": ')   # a crash or Ctrl-C in the middle of writing
+            raise KeyboardInterrupt
     assert out.read_text() == '{\n  "old": true\n}\n'
     assert sorted(p.name for p in tmp_path.iterdir()) == ["summary.json"]
