@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -54,7 +55,8 @@ DYNAMICS = {"nedc": {"accel_rms_mps2": 0.5}, "ftp75": {"accel_rms_mps2": 0.7},
 def test_findings_hold_on_a_paperlike_table():
     findings = {f.key: f.verdicts["m"] for f in paper.all_findings(PAPERLIKE, ["m"], DYNAMICS)}
     assert all(v.holds for v in findings.values()), {k: v.detail for k, v in findings.items()}
-    assert "max +7.60 % (hwfet, toe 0.5 deg, camber -1 deg)" in findings["max_difference"].value
+    assert ("max +7.60 % (hwfet, toe 0.5 deg, camber -1 deg); 1.09 x the paper's 7 %"
+            in findings["max_difference"].value)
     assert "max 12.0 %" in findings["load_sensitivity"].value
     assert "front share 56.0 %" in findings["front_axle"].value
     # NEDC: 104 < 105, FTP: 209 > 208, HWFET: 157 > 156
@@ -105,7 +107,10 @@ def test_paper_quick_end_to_end(tmp_path, monkeypatch):
     share = (nedc.rolling_loss_by_wheel_FL_J + nedc.rolling_loss_by_wheel_FR_J) / nedc.rolling_loss_J
     assert f"front share {100 * share:.1f} %" in report
     assert "Not run: not-registered" in report
-    assert report.count("| halfcar |") == 1 and report.count("\n| ") >= 7
+    assert report.count("| halfcar |") == 1
+    rows = [line for line in report.splitlines() if re.match(r"\| \d \|", line)]
+    assert len(rows) == 6  # one table row per finding, no cell breaking out of its column
+    assert all(len(re.findall(r"(?<!\\)\|", row)) == 5 for row in rows)
     for f in outcome["findings"].values():
         assert f["halfcar"]["holds"] in (True, False)
     for name in ("fig02_driving_cycles.png", "fig5.png", "fig6.png", "fig13_reference_difference.png",

@@ -92,7 +92,8 @@ def _judge(value: float, target: float, text: str, detail: str = "") -> Verdict:
     """A magnitude verdict; a NaN value (a summary key the runs lack) is not judged."""
     if value is None or not np.isfinite(value):
         return Verdict("n/a", None, "the finished runs lack this number (older records?)")
-    return Verdict(text, _within_magnitude(value, target), detail)
+    ratio = f"; {abs(value) / target:.2f} x the paper's {100 * target:g} %"
+    return Verdict(text + ratio, _within_magnitude(value, target), detail)
 
 
 @dataclasses.dataclass
@@ -186,7 +187,8 @@ def finding_dynamics(results: pd.DataFrame, models: list[str],
     verdicts = {}
     for m in models:
         ref = _at(_ok(results, m), 0.0, 0.0)
-        diffs = {str(r.cycle): abs(float(r.rolling_loss_rel_diff)) for r in ref.itertuples()}
+        signed = {str(r.cycle): float(r.rolling_loss_rel_diff) for r in ref.itertuples()}
+        diffs = {c: abs(v) for c, v in signed.items()}
         if len(diffs) < 2:
             verdicts[m] = Verdict("n/a", None)
             continue
@@ -197,7 +199,7 @@ def finding_dynamics(results: pd.DataFrame, models: list[str],
         by_dyn = sorted(diffs, key=lambda c: dyn[c])
         monotone = all(diffs[a] >= diffs[b] for a, b in itertools.pairwise(by_dyn))
         verdicts[m] = Verdict(
-            ", ".join(f"{c}: {_pct(diffs[c])}" for c in diffs),
+            ", ".join(f"{c}: {_pct(signed[c])}" for c in signed),
             ftp_smallest and monotone,
             f"smallest: {smallest}; FTP smallest: {'yes' if ftp_smallest else 'no'}; "
             "ordered by RMS acceleration ("
@@ -504,8 +506,9 @@ def render_report(findings: list[Finding], models: list[str], meta: dict,
               "| # | the paper | criterion | " + " | ".join(models) + " |",
               "|---|---|---|" + "---|" * len(models)]
     for i, f in enumerate(findings, 1):
-        cells = [f"{v.value} (**{v.word}**)" for v in (f.verdicts[m] for m in models)]
-        lines.append(f"| {i} | {f.paper} | {f.criterion} | " + " | ".join(cells) + " |")
+        cells = [f.paper, f.criterion] + [f"{v.value} (**{v.word}**)"
+                                          for v in (f.verdicts[m] for m in models)]
+        lines.append(f"| {i} | " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     lines += ["", "## Why", ""]
     for i, f in enumerate(findings, 1):
         details = "; ".join(f"{m}: {v.detail}" for m, v in f.verdicts.items() if v.detail)
