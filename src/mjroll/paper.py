@@ -223,13 +223,18 @@ def finding_toe_camber(results: pd.DataFrame, models: list[str]) -> Finding:
             verdicts[m] = Verdict("n/a", None)
             continue
         tmax, cmax = toes[-1], cambers[0]
-        toe_eff, cam_eff, reduced, pairs = [], [], 0, 0
+        toe_eff, cam_eff, interaction, reduced, pairs = [], [], [], 0, 0
         for cyc, g in rows.groupby("cycle", sort=False):
             t_only = _at(g, tmax, 0.0)["rel_change_vs_reference"]
             c_only = _at(g, 0.0, cmax)["rel_change_vs_reference"]
+            t_c = _at(g, tmax, cmax)["rel_change_vs_reference"]
             if len(t_only) and len(c_only):
                 toe_eff.append((cyc, float(t_only.iloc[0])))
                 cam_eff.append((cyc, float(c_only.iloc[0])))
+                if len(t_c):
+                    # what camber adds on top of toe beyond its effect alone
+                    interaction.append((cyc, float(t_c.iloc[0] - t_only.iloc[0]
+                                                   - c_only.iloc[0])))
             for t in toes:
                 alone = _at(g, t, 0.0)["rolling_loss_J"]
                 for c in cambers:
@@ -245,7 +250,10 @@ def finding_toe_camber(results: pd.DataFrame, models: list[str]) -> Finding:
             + f"; toe+negative camber below toe alone in {reduced} of {pairs} combinations",
             toe_dominates and reduced > 0,
             f"toe dominates in every cycle: {'yes' if toe_dominates else 'no'}; "
-            f"camber reduces the toe loss somewhere: {'yes' if reduced else 'no'}")
+            f"camber reduces the toe loss somewhere: {'yes' if reduced else 'no'}; "
+            f"toe {tmax:g} deg with camber {cmax:g} deg changes the loss by "
+            + ", ".join(f"{c} {_pct(v)}" for c, v in interaction)
+            + " beyond the sum of the two alone")
     return Finding(
         "toe_camber",
         "Toe contributes far more than camber; a negative camber combined with toe-in can "
@@ -383,9 +391,13 @@ _WHY_NOT = {
         "load exponent."),
     "dynamics": "",
     "toe_camber": (
-        "In the reconstruction the camber effect on the loss is weak and of one sign, so "
-        "it may not offset the toe loss as the paper's EBM does (the paper attributes the "
-        "reduction to camber correcting the contact pressure distribution)."),
+        "In this reconstruction the combination costs more than the two alone (the "
+        "interaction in the numbers below): with toe-in and negative camber the camber "
+        "thrust of each wheel points inboard, the same way as its toe-in slip force, so the "
+        "lateral bristle deflection and the sliding grow. The paper explains its reduction "
+        "by camber correcting the contact pressure distribution and carcass deflection "
+        "(Davari et al. 2017), an effect a brush model of rigid tread lines on a ring "
+        "does not represent."),
     "front_axle": (
         "The vehicle model's load distribution or the tyre model's load exponent put more "
         "of the loss on the rear axle."),
