@@ -200,7 +200,7 @@ def test_dask_local_cluster_matches_inline(cycle_csv, tmp_path):
     inline = sweep.run_sweep(specs, tmp_path / "inline", workers=1, runner=closed_form_runner)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   protocol="tcp://", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         res = sweep.run_sweep(specs, tmp_path / "dask", scheduler=cluster.scheduler_address,
                               runner=closed_form_runner)
     assert (res.n_ran, res.n_failed) == (4, 2)

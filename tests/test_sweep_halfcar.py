@@ -69,7 +69,7 @@ def test_dask_local_cluster_matches_local_processes(short_cycle, tmp_path):
     inline = sweep.run_sweep(specs, tmp_path / "inline", workers=1)
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   protocol="tcp://", host="127.0.0.1",
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         res = sweep.run_sweep(specs, tmp_path / "dask", scheduler=cluster.scheduler_address)
         again = sweep.run_sweep(specs, tmp_path / "dask", scheduler=cluster.scheduler_address)
     assert (res.n_ran, res.n_failed) == (4, 0)
