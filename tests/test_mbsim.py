@@ -203,3 +203,17 @@ def test_suv_waits_at_a_red_light_without_creep_or_chatter():
     assert x.max() - x.min() < 1e-4
     late = s["time_s"] >= 18.0
     assert np.abs(s["speed_mps"][late]).max() < 1e-3
+
+
+def test_vehicle_that_the_mjcf_does_not_describe_is_refused():
+    from dataclasses import replace
+
+    from mjroll.cycles import Cycle
+    from mjroll.run import run_cycle
+    from mjroll.vehicle import load_vehicle
+
+    v = load_vehicle(None)
+    heavy = replace(v, mass_kg=2100.0, front=replace(v.front, stiffness_N_per_m=20000.0))
+    cyc = Cycle("c", np.array([0.0, 5.0]), np.array([0.0, 0.0]))
+    with pytest.raises(InputError, match="mass_kg, front.stiffness_N_per_m"):
+        run_cycle(cyc, "multibody", vehicle=heavy)

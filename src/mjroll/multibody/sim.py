@@ -508,6 +508,7 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
                         camber_front_rad=alignment.camber_front_rad,
                         toe_rear_rad=alignment.toe_rear_rad,
                         camber_rear_rad=alignment.camber_rear_rad)
+    _check_vehicle_matches_mjcf(vehicle)
     model, info = load_model(align)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
@@ -561,3 +562,30 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     extra["energy_audit_J"] = {k: float(v) for k, v in run.energy.items()
                                if k.endswith("_J")}
     return ModelResult(pd.DataFrame(cols), dict(summ["rolling_loss_by_wheel_J"]), extra)
+
+
+# Vehicle-file fields the MJCF is built from (mjroll.multibody.hardpoints): a run with other
+# values would silently simulate the built-in SUV, so it is refused instead.
+_MJCF_FIELDS = ("mass_kg", "ixx_kgm2", "iyy_kgm2", "izz_kgm2", "cg_height_m", "lf_m", "lr_m",
+                "wheel_spin_inertia_kgm2")
+_MJCF_AXLE_FIELDS = ("stiffness_N_per_m", "damping_Ns_per_m", "unsprung_mass_kg", "track_m")
+
+
+def _check_vehicle_matches_mjcf(vehicle) -> None:
+    from mjroll.vehicle import default_vehicle
+
+    ref = default_vehicle()
+    bad = [f for f in _MJCF_FIELDS
+           if not math.isclose(getattr(vehicle, f), getattr(ref, f), rel_tol=1e-9)]
+    for axle in ("front", "rear"):
+        a, b = getattr(vehicle, axle), getattr(ref, axle)
+        bad += [f"{axle}.{f}" for f in _MJCF_AXLE_FIELDS
+                if not math.isclose(getattr(a, f), getattr(b, f), rel_tol=1e-9)]
+    if not math.isclose(vehicle.tyre.unloaded_radius_m, ref.tyre.unloaded_radius_m,
+                        rel_tol=1e-9):
+        bad.append("wheel.unloaded_radius_m")
+    if bad:
+        raise InputError("the multibody model is mjcf/suv.xml, built for the built-in SUV; "
+                         f"this vehicle differs in {', '.join(bad)} (use --model halfcar, or "
+                         "regenerate the MJCF from mjroll.multibody.hardpoints)",
+                         source=getattr(vehicle, "source", "vehicle"))
