@@ -129,6 +129,16 @@ def test_cli_bad_input_is_one_line_exit_2(run_cli, tmp_path, bad, message):
     assert not out.exists()
 
 
+def test_cli_out_is_a_file(run_cli, short_cycle, tmp_path):
+    out = tmp_path / "taken"
+    out.write_text("not a directory")
+    proc = _cli(run_cli, "--cycles", short_cycle, "--out", out, "--workers", "1")
+    assert proc.returncode == 2
+    assert f"{out}: exists and is not a directory" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
+    assert out.read_text() == "not a directory"
+
+
 def test_cli_failed_run_exit_status_1(run_cli, short_cycle, tmp_path):
     proc = _cli(run_cli, "--cycles", short_cycle, "--model", "conventional", "--toe", "0,0.5",
                 "--out", tmp_path / "f", "--workers", "1", "--no-figures")

@@ -517,6 +517,19 @@ def write_record(out_dir: Path, spec: RunSpec, outcome: dict) -> dict:
     return record
 
 
+def prepare_out_dir(out_dir: str | os.PathLike) -> Path:
+    """Create ``out_dir/runs``; a path that is a file or cannot be created is an InputError."""
+    out_dir = Path(out_dir)
+    if out_dir.exists() and not out_dir.is_dir():
+        raise InputError("exists and is not a directory", source=str(out_dir))
+    try:
+        (out_dir / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create the sweep directory: {exc.strerror}",
+                         source=str(out_dir)) from None
+    return out_dir
+
+
 def run_sweep(
     specs: Sequence[RunSpec],
     out_dir: str | os.PathLike,
@@ -539,7 +552,7 @@ def run_sweep(
     Returns a :class:`SweepResult`; a failed run is recorded with its error and does not
     stop the others.
     """
-    out_dir = Path(out_dir)
+    out_dir = prepare_out_dir(out_dir)
     log = log or (lambda message: None)
     records: dict[str, dict] = {}
     todo: list[RunSpec] = []

@@ -93,12 +93,13 @@ def run(args) -> int:
     from mjroll import sweep
 
     specs = build_specs(args)
+    sweep.prepare_out_dir(args.out)
     quiet = args.quiet or args.json
     log = None if quiet else (lambda message: print(f"mjroll sweep: {message}", file=sys.stderr))
     progress = ProgressBar() if not quiet and sys.stderr.isatty() else None
     if log:
         where = f"Dask scheduler {args.scheduler}" if args.scheduler else "local workers"
-        log(f"{len(specs)} runs on {where}, into {args.out}")
+        log(f"{len(specs)} run{'s' if len(specs) != 1 else ''} on {where}, into {args.out}")
     result = sweep.run_sweep(specs, args.out, workers=args.workers, scheduler=args.scheduler,
                              progress=progress, log=log, force=args.force)
     figures = []
