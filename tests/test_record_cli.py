@@ -93,3 +93,30 @@ def test_bad_rerun_path_exit_2_before_running(short_cycle, tmp_path, capsys, tar
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--rerun" in err[0]
     assert not (tmp_path / "o" / "summary.json").exists()
+
+
+def test_multibody_run_recording_has_the_suspension(short_cycle, tmp_path, capsys):
+    out = tmp_path / "run"
+    rrd = tmp_path / "mb.rrd"
+    status = main(["run", str(short_cycle), "--model", "multibody", "--toe", "0.2",
+                   "--out", str(out), "--json", "--quiet", "--rerun", str(rrd),
+                   "--rerun-rate", "20"])
+    assert status == 0
+    ts = pd.read_parquet(out / "timeseries.parquet")
+    t, toe = scalars(rrd, "/series/toe_deg")
+    np.testing.assert_allclose(t, ts["time_s"], atol=1e-9)
+    for k, w in enumerate(WHEELS):   # the dynamic toe of the linkage, as in the parquet
+        np.testing.assert_array_equal(toe[:, k], ts[f"toe_{w}_deg"].to_numpy())
+    assert np.ptp(toe[:, 0]) > 0.0
+    entities = {ch.entity_path for ch in RrdReader(rrd).stream()}
+    assert {"/world/chassis/suspension", "/world/chassis/tyre_force",
+            "/world/chassis/wheel_FL"} <= entities
+    # the 3D scene comes from the simulation's own frames (20 Hz over the 40 s cycle; the
+    # wheel turns in every frame while the car moves, 3-35 s)
+    times = np.concatenate([
+        ch.to_record_batch().column("sim_time").to_numpy().astype("int64") * 1e-9
+        for ch in RrdReader(rrd).stream()
+        if ch.entity_path == "/world/chassis/wheel_FL" and not ch.is_static])
+    assert 32 * 20 <= len(times) <= 40 * 20 + 1
+    moving = (times > 3.5) & (times < 34.5)
+    assert np.all(np.diff(times[moving]) < 0.06)   # no gap in the 20 Hz frames

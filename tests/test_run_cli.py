@@ -26,7 +26,8 @@ def test_run_writes_outputs_and_figures(tmp_path, capsys):
 
 
 def test_human_summary(tmp_path, capsys):
-    assert main(["run", "nedc", "--tyre-model", "constant", "--out", str(tmp_path)]) == 0
+    assert main(["run", "nedc", "--model", "halfcar", "--tyre-model", "constant", "--out",
+                 str(tmp_path)]) == 0
     text = capsys.readouterr().out
     assert "rolling loss" in text and "conventional" in text
 

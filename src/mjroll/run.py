@@ -39,7 +39,8 @@ MODELS: dict[str, str] = {
     "halfcar": "mjroll.halfcar:simulate",
     "multibody": "mjroll.multibody.sim:simulate",
 }
-DEFAULT_MODEL = "halfcar"
+# The project's main job: the multibody car, whose toe, camber and loads come from its linkages.
+DEFAULT_MODEL = "multibody"
 
 # The conventional reference is integrated on its own fixed grid, so that it is the same
 # number whatever vehicle model (and output rate) a run uses.

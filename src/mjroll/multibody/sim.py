@@ -61,7 +61,7 @@ class SimOptions:
     output_rate_hz: float = 10.0
     control_rate_hz: float = 100.0
     settle_s: float = 1.5
-    loop_closure_bound_m: float = 1e-3
+    loop_closure_bound_m: float = 1e-4   # the model's closure bound (0.1 mm)
     max_speed_error_mps: float = 3.0
     max_joint_speed: float = 500.0
     t_start_s: float | None = None
@@ -169,14 +169,17 @@ def loop_closure_gap_m(model, data) -> float:
 # --------------------------------------------------------------------------------------------
 def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams,
                    tyre_params: TyreElementParams | None = None,
-                   options: SimOptions | None = None, progress=None) -> MultibodyRun:
+                   options: SimOptions | None = None, progress=None,
+                   frame_sampler=None) -> MultibodyRun:
     """Drive ``model`` through ``cycle`` (anything with ``time_s``/``speed_mps``, or a
     :class:`mjroll.driver.Trace`) with the tyre fast path ``tyre_fast`` at every wheel.
 
     ``data`` must hold the initial (design) state; ``mj_forward`` is called here. The car
     first stands braked for ``settle_s`` (it sinks onto its tyres and springs), then the
     energy audit starts and the trace is driven. ``progress(fraction)`` is called about
-    every 1 % of the run. Returns a :class:`MultibodyRun`.
+    every 1 % of the run. ``frame_sampler`` (a :class:`mjroll.record.FrameSampler`, bound
+    to ``model``) is handed the state at its own rate, for a Rerun recording of the 3D
+    scene. Returns a :class:`MultibodyRun`.
     """
     opt = options or SimOptions()
     if opt.timestep_s is not None:
@@ -333,6 +336,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                 chassis_xfrc[0] = fd * hx   # at the chassis CoM (no pitch moment from drag)
                 chassis_xfrc[1] = fd * hy
                 w_drag -= fd * v * dt
+            if frame_sampler is not None and t >= frame_sampler.next_time_s:
+                frame_sampler.sample(data, t)   # tyre forces of this step are in xfrc_applied
             # powers of the elements over this step (velocities at the step start); the tyre
             # set sums its own (tyres.sum_p, tyres.loss_sum_W)
             p_brake = 0.0
@@ -533,11 +538,14 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     so = SimOptions(timestep_s=float(options.get("timestep_s") or DEFAULT_TIMESTEP_S),
                     output_rate_hz=float(options.get("rate_hz") or 10.0),
                     settle_s=float(options.get("settle_s", 1.5)),
-                    loop_closure_bound_m=float(options.get("loop_closure_bound_m", 1e-3)),
+                    loop_closure_bound_m=float(options.get("loop_closure_bound_m", 1e-4)),
                     road_z_m=road_z, drag_coeff_Ns2pm2=drag,
                     tyre_eval_every=int(options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)))
+    sampler = options.get("frame_sampler")
+    if sampler is not None:
+        sampler.bind(model, wheel_radius_m=r0)
     run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
-                         options=so, progress=options.get("progress"))
+                         options=so, progress=options.get("progress"), frame_sampler=sampler)
     s = run.series
     t = s["time_s"]
     v = s["speed_mps"]
