@@ -77,6 +77,6 @@ def test_bad_vehicle_file_names_the_key(tmp_path, capsys):
 
 
 def test_default_out_dir():
-    from mjroll.cli.run_cmd import default_out_dir
+    from mjroll.cli.common import default_out_dir
     assert str(default_out_dir("ftp75", "halfcar")) == "runs/ftp75_halfcar"
     assert str(default_out_dir("/data/My Trace.csv", "halfcar")) == "runs/my_trace_halfcar"

@@ -33,7 +33,7 @@ COMMANDS = [
 class _Parser(argparse.ArgumentParser):
     """argparse, but a usage error is one line on stderr (not usage + message)."""
 
-    def error(self, message: str):  # noqa: D401 - argparse API
+    def error(self, message: str):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 

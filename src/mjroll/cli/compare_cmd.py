@@ -4,16 +4,19 @@ model and the multibody model on one cycle, side by side."""
 from __future__ import annotations
 
 import json
-import re
 import sys
-from pathlib import Path
 
-from mjroll.errors import InputError
+from mjroll.cli.common import (
+    add_alignment_options,
+    alignment_from_args,
+    default_out_dir,
+    out_dir,
+    progress_printer,
+    wants_progress,
+)
 
 
 def register(sub) -> None:
-    from mjroll.cli.run_cmd import MAX_CAMBER_DEG, MAX_TOE_DEG, _angle
-
     p = sub.add_parser(
         "compare", help="half-car (paper, reduced) against the multibody model on one cycle",
         description="Run the paper's half-car, a half-car reduced from the multibody model and "
@@ -21,13 +24,7 @@ def register(sub) -> None:
         "comparison.png into --out (default runs/CYCLE_compare). Angles in degrees.")
     p.add_argument("cycle", metavar="CYCLE", help="built-in cycle name or CSV path")
     p.add_argument("--out", metavar="DIR", help="output directory")
-    toe, camber = _angle(MAX_TOE_DEG), _angle(MAX_CAMBER_DEG)
-    p.add_argument("--toe", type=toe, metavar="DEG", help="static toe, both axles")
-    p.add_argument("--camber", type=camber, metavar="DEG", help="static camber, both axles")
-    p.add_argument("--toe-front", type=toe, metavar="DEG")
-    p.add_argument("--toe-rear", type=toe, metavar="DEG")
-    p.add_argument("--camber-front", type=camber, metavar="DEG")
-    p.add_argument("--camber-rear", type=camber, metavar="DEG")
+    add_alignment_options(p)
     p.add_argument("--tyre-model", metavar="NAME", help="tyre model (default: the vehicle's)")
     p.add_argument("--vehicle", metavar="FILE", help="vehicle TOML file (default: built-in SUV)")
     p.add_argument("--json", action="store_true", help="print the comparison as JSON only")
@@ -36,19 +33,12 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    from mjroll.cli.run_cmd import alignment_from_args
     from mjroll.compare import compare, write_comparison
 
-    if args.out:
-        out = Path(args.out)
-    else:
-        stem = Path(args.cycle).stem if args.cycle.lower().endswith(".csv") else args.cycle
-        out = Path("runs") / (re.sub(r"[^A-Za-z0-9_.-]+", "_", stem.lower()) + "_compare")
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a directory", source="--out")
+    out = out_dir(args.out, default_out_dir(args.cycle, "compare"))
     options = {}
-    if not args.quiet and not args.json and sys.stderr.isatty():
-        options["progress"] = _progress
+    if wants_progress(args):
+        options["progress"] = progress_printer("multibody")
     result = compare(args.cycle, vehicle=args.vehicle, tyre_model=args.tyre_model,
                      alignment=alignment_from_args(args), options=options)
     if options:
@@ -68,6 +58,3 @@ def run(args) -> int:
     print(f"  wrote {paths[0]}, {paths[2].name} and {paths[1].name}")
     return 0
 
-
-def _progress(fraction: float) -> None:
-    print(f"\r  multibody {fraction:6.1%}", end="", file=sys.stderr, flush=True)

@@ -2,30 +2,12 @@
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
 from pathlib import Path
 
-from mjroll.errors import InputError
+from mjroll.cli.common import add_alignment_options, alignment_from_args, bounded_number, out_dir
 
-MAX_TOE_DEG = 5.0
-MAX_CAMBER_DEG = 10.0
 MAX_TRAVEL_MM = 120.0
-
-
-def _number(limit: float, unit: str, low: float | None = None):
-    lo = -limit if low is None else low
-
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not math.isfinite(v) or not lo <= v <= limit or (low is not None and v == low):
-            raise argparse.ArgumentTypeError(f"{text} {unit} is outside {lo:g}..{limit:g} {unit}")
-        return v
-    return parse
 
 
 def register(sub) -> None:
@@ -36,44 +18,20 @@ def register(sub) -> None:
         "+-TRAVEL; caster, kingpin, trail and scrub at ride height. Writes kinematics.csv, "
         "kinematics.png and summary.json into --out (default runs/kinematics). Angles in "
         "degrees (toe-in positive, camber negative when the top leans inboard).")
-    toe = _number(MAX_TOE_DEG, "deg")
-    camber = _number(MAX_CAMBER_DEG, "deg")
-    p.add_argument("--travel-mm", type=_number(MAX_TRAVEL_MM, "mm", low=0.0), default=80.0,
+    p.add_argument("--travel-mm", type=bounded_number(MAX_TRAVEL_MM, "mm", low=0.0), default=80.0,
                    metavar="MM", help="wheel travel each way from ride height (default 80)")
-    p.add_argument("--toe", type=toe, metavar="DEG", help="static toe, both axles")
-    p.add_argument("--camber", type=camber, metavar="DEG", help="static camber, both axles")
-    p.add_argument("--toe-front", type=toe, metavar="DEG", help="front toe (overrides --toe)")
-    p.add_argument("--toe-rear", type=toe, metavar="DEG", help="rear toe (overrides --toe)")
-    p.add_argument("--camber-front", type=camber, metavar="DEG",
-                   help="front camber (overrides --camber)")
-    p.add_argument("--camber-rear", type=camber, metavar="DEG",
-                   help="rear camber (overrides --camber)")
+    add_alignment_options(p)
     p.add_argument("--out", metavar="DIR", help="output directory (default runs/kinematics)")
     p.add_argument("--json", action="store_true",
                    help="print the ride-height values, bump steer and camber gain as JSON only")
     p.set_defaults(func=run)
 
 
-def _alignment(args):
-    from mjroll.vehicle import Alignment
-
-    def pick(specific, both):
-        v = specific if specific is not None else both
-        return 0.0 if v is None else v
-
-    return Alignment.from_deg(
-        toe_front_deg=pick(args.toe_front, args.toe), toe_rear_deg=pick(args.toe_rear, args.toe),
-        camber_front_deg=pick(args.camber_front, args.camber),
-        camber_rear_deg=pick(args.camber_rear, args.camber))
-
-
 def run(args) -> int:
     from mjroll.multibody.kinematics import kinematics_report, write_kinematics
 
-    out = Path(args.out) if args.out else Path("runs") / "kinematics"
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a directory", source="--out")
-    report = kinematics_report(_alignment(args), travel_m=args.travel_mm / 1e3)
+    out = out_dir(args.out, Path("runs") / "kinematics")
+    report = kinematics_report(alignment_from_args(args), travel_m=args.travel_mm / 1e3)
     paths = write_kinematics(report, out)
     summary = report["summary"]
     if args.json:

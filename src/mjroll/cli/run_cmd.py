@@ -2,41 +2,18 @@
 
 from __future__ import annotations
 
-import argparse
 import json
-import math
-import re
 import sys
-from pathlib import Path
 
-from mjroll.errors import InputError
-
-# Plausible static alignment ranges; beyond them the input is a typo, not a chassis setting.
-MAX_TOE_DEG = 5.0
-MAX_CAMBER_DEG = 10.0
-
-
-def _angle(limit: float):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-        if not math.isfinite(v) or abs(v) > limit:
-            raise argparse.ArgumentTypeError(
-                f"{text} deg is outside -{limit:g}..{limit:g} deg")
-        return v
-    return parse
-
-
-def _rate(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
-    if not math.isfinite(v) or not 0.1 <= v <= 10000.0:
-        raise argparse.ArgumentTypeError(f"{text} Hz is outside 0.1..10000 Hz")
-    return v
+from mjroll.cli.common import (
+    add_alignment_options,
+    alignment_from_args,
+    bounded_number,
+    default_out_dir,
+    out_dir,
+    progress_printer,
+    wants_progress,
+)
 
 
 def register(sub) -> None:
@@ -50,20 +27,12 @@ def register(sub) -> None:
     p.add_argument("cycle", metavar="CYCLE", help="built-in cycle name or CSV path")
     p.add_argument("--model", default=DEFAULT_MODEL, choices=sorted(MODELS),
                    help=f"vehicle model (default {DEFAULT_MODEL})")
-    toe, camber = _angle(MAX_TOE_DEG), _angle(MAX_CAMBER_DEG)
-    p.add_argument("--toe", type=toe, metavar="DEG", help="static toe, both axles")
-    p.add_argument("--camber", type=camber, metavar="DEG", help="static camber, both axles")
-    p.add_argument("--toe-front", type=toe, metavar="DEG", help="front toe (overrides --toe)")
-    p.add_argument("--toe-rear", type=toe, metavar="DEG", help="rear toe (overrides --toe)")
-    p.add_argument("--camber-front", type=camber, metavar="DEG",
-                   help="front camber (overrides --camber)")
-    p.add_argument("--camber-rear", type=camber, metavar="DEG",
-                   help="rear camber (overrides --camber)")
+    add_alignment_options(p)
     p.add_argument("--tyre-model", metavar="NAME",
                    help="tyre model (ebm, constant, j2452, mf61; default: the vehicle's)")
     p.add_argument("--vehicle", metavar="FILE", help="vehicle TOML file (default: built-in SUV)")
     p.add_argument("--out", metavar="DIR", help="output directory (default runs/CYCLE_MODEL)")
-    p.add_argument("--rate", type=_rate, metavar="HZ",
+    p.add_argument("--rate", type=bounded_number(10000.0, "Hz", low=0.0), metavar="HZ",
                    help="time-series sample rate (default: the model's, 10 Hz)")
     p.add_argument("--json", action="store_true", help="print the summary as JSON only")
     p.add_argument("--plot", action="store_true",
@@ -74,36 +43,15 @@ def register(sub) -> None:
     p.set_defaults(func=run)
 
 
-def alignment_from_args(args):
-    from mjroll.vehicle import Alignment
-
-    def pick(specific, both):
-        v = specific if specific is not None else both
-        return 0.0 if v is None else v
-
-    return Alignment.from_deg(
-        toe_front_deg=pick(args.toe_front, args.toe), toe_rear_deg=pick(args.toe_rear, args.toe),
-        camber_front_deg=pick(args.camber_front, args.camber),
-        camber_rear_deg=pick(args.camber_rear, args.camber))
-
-
-def default_out_dir(cycle: str, model: str) -> Path:
-    stem = Path(cycle).stem if ("/" in cycle or cycle.lower().endswith(".csv")) else cycle
-    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem.lower())
-    return Path("runs") / f"{stem}_{model}"
-
-
 def run(args) -> int:
     from mjroll.run import run_cycle, write_outputs
 
-    out = Path(args.out) if args.out else default_out_dir(args.cycle, args.model)
-    if out.exists() and not out.is_dir():
-        raise InputError("exists and is not a directory", source="--out")
+    out = out_dir(args.out, default_out_dir(args.cycle, args.model))
     options = {}
     if args.rate is not None:
         options["rate_hz"] = args.rate
-    if not args.quiet and not args.json and sys.stderr.isatty():
-        options["progress"] = _progress
+    if wants_progress(args):
+        options["progress"] = progress_printer()
     from mjroll.cli.record_opts import finish_rerun, prepare_rerun
     rerun_ctx = prepare_rerun(args, options)
     result = run_cycle(args.cycle, args.model, vehicle=args.vehicle, tyre_model=args.tyre_model,
@@ -136,6 +84,3 @@ def run(args) -> int:
           + (f" and {len(figs)} figures" if figs else ""))
     return 0
 
-
-def _progress(fraction: float) -> None:
-    print(f"\r  {fraction:6.1%}", end="", file=sys.stderr, flush=True)
