@@ -230,3 +230,17 @@ def test_progress_bar_text():
     assert "\r[..........] 0/4 runs" in text
     assert "\r[#####.....] 2/4 runs, 1 failed" in text
     assert "\r[##########] 4/4 runs, 1 failed" in text and text.endswith("\n")
+
+
+def test_flatten_keeps_the_unit_last():
+    flat = sweep.flatten_summary({
+        "rolling_loss_by_wheel_J": {"FL": 1.0, "RR": 4.0},
+        "energy_audit_J": {"drive_work_J": 5.0, "residual_rel": 0.1},
+        "options": {"rate": 10},
+        "natural_frequencies_hz": [0.9, 1.3],
+        "mean_rrc": 0.009,
+    })
+    assert flat == {"rolling_loss_by_wheel_FL_J": 1.0, "rolling_loss_by_wheel_RR_J": 4.0,
+                    "energy_audit_drive_work_J": 5.0, "energy_audit_residual_rel": 0.1,
+                    "options_rate": 10, "natural_frequencies_hz": "[0.9, 1.3]",
+                    "mean_rrc": 0.009}

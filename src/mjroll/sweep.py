@@ -615,14 +615,22 @@ def run_sweep(
 # ---------------------------------------------------------------------------------------
 
 def flatten_summary(summary: dict) -> dict:
-    """One level of nesting flattened, the unit kept last: ``x_by_wheel_J.FL`` -> ``x_by_wheel_FL_J``."""
+    """One level of nesting flattened, the unit kept last.
+
+    ``rolling_loss_by_wheel_J = {"FL": ..}`` -> ``rolling_loss_by_wheel_FL_J``;
+    ``energy_audit_J = {"drive_work_J": ..}`` -> ``energy_audit_drive_work_J`` (the inner
+    key's own unit wins); lists become JSON text.
+    """
     flat = {}
     for key, value in summary.items():
         if isinstance(value, dict):
             base, _, unit = key.rpartition("_")
+            if not (base and unit in _UNIT_SUFFIXES):
+                base, unit = key, ""
             for sub, v in value.items():
-                name = f"{base}_{sub}_{unit}" if base and unit in _UNIT_SUFFIXES else f"{key}_{sub}"
-                flat[name] = v
+                sub = str(sub)
+                inner_has_unit = "_" in sub and sub.rpartition("_")[2] in _UNIT_SUFFIXES
+                flat[f"{base}_{sub}" if inner_has_unit or not unit else f"{base}_{sub}_{unit}"] = v
         elif isinstance(value, (list, tuple)):
             flat[key] = json.dumps(value)
         else:
