@@ -572,6 +572,7 @@ def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int 
     tyres = sorted({str(t) for t in results.get("tyre_model", pd.Series()).dropna()})
     meta = {"quick": quick, "wall_time_s": time.perf_counter() - t0, "n_runs": res.n_runs,
             "n_failed": res.n_failed, "absent_models": absent,
+            "run_time_s": float(pd.to_numeric(results.get("wall_time_s"), errors="coerce").sum()),
             "tyre_models": ", ".join(tyres) or "n/a", "tyre_load_exponent": load_exponent}
     report = out / "REPORT.md"
     write_text(report, render_report(findings, models, meta, figures, missing, out))
