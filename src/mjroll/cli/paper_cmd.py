@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 import json
-import sys
 
-from mjroll.cli.sweep_cmd import ProgressBar, _positive_int
+from mjroll.cli.sweep_cmd import add_executor_options, reporters
 
 
 def register(sub) -> None:
@@ -18,23 +17,14 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--quick", action="store_true",
                    help="reduced grid (toe 0/0.5 deg x camber 0/-1 deg) for a fast look")
-    p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
-                   help="local worker processes (default: one per CPU)")
-    p.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                   help="run the sweep on the Dask distributed scheduler at ADDRESS")
-    p.add_argument("--force", action="store_true",
-                   help="re-run the runs already finished in DIR/sweep too")
-    p.add_argument("--quiet", action="store_true", help="no progress bar and no messages")
-    p.add_argument("--json", action="store_true", help="print the outcome as JSON only")
+    add_executor_options(p)
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
     from mjroll.paper import make_paper
 
-    quiet = args.quiet or args.json
-    log = None if quiet else (lambda message: print(f"mjroll paper: {message}", file=sys.stderr))
-    progress = ProgressBar() if not quiet and sys.stderr.isatty() else None
+    log, progress = reporters(args, "paper")
     outcome = make_paper(args.out, quick=args.quick, workers=args.workers,
                          scheduler=args.scheduler, progress=progress, log=log,
                          force=args.force)

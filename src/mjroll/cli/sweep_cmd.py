@@ -7,6 +7,8 @@ import json
 import sys
 import time
 
+from mjroll.cli.common import wants_progress
+
 
 def _positive_int(text: str) -> int:
     try:
@@ -41,18 +43,31 @@ def register(sub) -> None:
     p.add_argument("--vehicle", default=None, metavar="FILE[,FILE]",
                    help="vehicle TOML file(s) (default: the built-in SUV)")
     p.add_argument("--out", required=True, metavar="DIR", help="sweep directory")
+    p.add_argument("--keep-timeseries", action="store_true",
+                   help="also keep each run's summary.json and timeseries.parquet")
+    p.add_argument("--no-figures", action="store_true", help="do not draw Figs. 13-15")
+    add_executor_options(p)
+    p.set_defaults(func=run)
+
+
+def add_executor_options(p) -> None:
+    """Where and how the runs execute, and what is printed (shared with ``mjroll paper``)."""
     p.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="local worker processes (default: one per CPU; 1 runs in-process)")
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="run on the Dask distributed scheduler at ADDRESS (tcp://host:port)")
-    p.add_argument("--keep-timeseries", action="store_true",
-                   help="also keep each run's summary.json and timeseries.parquet")
-    p.add_argument("--force", action="store_true",
-                   help="re-run the runs already finished too")
-    p.add_argument("--no-figures", action="store_true", help="do not draw Figs. 13-15")
+    p.add_argument("--force", action="store_true", help="re-run the runs already finished too")
     p.add_argument("--quiet", action="store_true", help="no progress bar and no messages")
-    p.add_argument("--json", action="store_true", help="print the sweep's outcome as JSON only")
-    p.set_defaults(func=run)
+    p.add_argument("--json", action="store_true", help="print the outcome as JSON only")
+
+
+def reporters(args, command: str):
+    """``(log, progress)`` callbacks for the sweep engine: messages on stderr unless
+    ``--quiet``/``--json``; the bar only for a person watching (a terminal)."""
+    quiet = args.quiet or args.json
+    log = None if quiet else (lambda message: print(f"mjroll {command}: {message}",
+                                                    file=sys.stderr))
+    return log, (ProgressBar() if wants_progress(args) else None)
 
 
 class ProgressBar:
@@ -94,9 +109,7 @@ def run(args) -> int:
 
     specs = build_specs(args)
     sweep.prepare_out_dir(args.out)
-    quiet = args.quiet or args.json
-    log = None if quiet else (lambda message: print(f"mjroll sweep: {message}", file=sys.stderr))
-    progress = ProgressBar() if not quiet and sys.stderr.isatty() else None
+    log, progress = reporters(args, "sweep")
     if log:
         where = f"Dask scheduler {args.scheduler}" if args.scheduler else "local workers"
         log(f"{len(specs)} run{'s' if len(specs) != 1 else ''} on {where}, into {args.out}")
