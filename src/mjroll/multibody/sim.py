@@ -166,6 +166,32 @@ def loop_closure_gap_m(model, data) -> float:
     return worst
 
 
+class _ClosureGap:
+    """:func:`loop_closure_gap_m` for repeated calls: the row groups are found once (the
+    equality rows lead the constraint rows, in the order of the constraints, as long as
+    their number ``data.ne`` stays the same)."""
+
+    def __init__(self, model, data):
+        self.model = model
+        self.data = data
+        self.ne = -1
+        self.groups = []
+
+    def __call__(self) -> float:
+        data = self.data
+        ne = int(data.ne)
+        if ne != self.ne:
+            self.groups = [tuple(rows) for rows in _eq_rows(self.model, data)]
+            self.ne = ne
+        pos = data.efc_pos[:ne].tolist()
+        worst = 0.0
+        for rows in self.groups:
+            g = math.sqrt(sum(pos[r] ** 2 for r in rows))
+            if g > worst:
+                worst = g
+        return worst
+
+
 # --------------------------------------------------------------------------------------------
 def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams,
                    tyre_params: TyreElementParams | None = None,
@@ -274,7 +300,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         chassis_z0 = float(data.xipos[chassis][2])
 
         w_drag = 0.0
-        closure_max = loop_closure_gap_m(model, data)
+        closure = _ClosureGap(model, data)
+        closure_max = closure()
         drive_cmd = 0.0
         brake_cmd = driver_params.hold_brake_Nm
         drive_tq = tyres.drive_torque_Nm   # the tyre element applies it (reaction on the body)
@@ -292,22 +319,37 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         trk_sq = trk_max = 0.0
         out_trace = Trace(trace._t, trace._v)   # own cursor for the output samples
         trk_n = 0
-        dot = np.dot
+        # hot path: bound methods and locals, no numpy on small arrays (the two dot
+        # products over all dofs are one C call each)
+        cons_dot = qfrc_constraint.dot
+        damp_dot = qfrc_damper.dot
+        step1 = mujoco.mj_step1
+        step2 = mujoco.mj_step2
+        apply = tyres.apply
+        c_item = qfrc_constraint.item
+        v_item = qvel.item
+        if n_w == 4:
+            k0, k1, k2, k3 = spin_dof
+        drag_on = cd > 0.0
         tyres.sum_p[:] = [0.0] * len(tyres.sum_p)
         tyres.loss_sum_W[:] = [0.0] * n_w
         speeds = []
         wall0 = _time.perf_counter()
         t = t0
+        ctl_left = out_left = prog_left = 1   # steps to the next driver / output / progress
         for step in range(n_steps + 1):
             # mj_step1 has run for this state (at the loop start, or at the end of the last step)
-            ctl = step % ctl_every == 0
-            out = step % out_every == 0
-            if ctl or out or cd > 0.0:
+            ctl_left -= 1
+            out_left -= 1
+            ctl = ctl_left == 0
+            out = out_left == 0
+            if ctl or out or drag_on:
                 R = chassis_xmat.tolist()
                 hx, hy = R[0], R[3]
                 lin = qv_lin.tolist()
                 v = lin[0] * hx + lin[1] * hy
             if ctl:
+                ctl_left = ctl_every
                 drive_cmd, brake_cmd = driver.command(t, v, dt * ctl_every)
                 err = v - driver.last_target_mps   # tracking at the control rate
                 trk_sq += err * err
@@ -330,8 +372,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                     for i in range(n_w):
                         jnt_limited[spin_jnt[i]] = 0
                         locked[i] = False
-            tyres.apply(dt)
-            if cd > 0.0:
+            apply(dt, out or step == n_steps)   # per-wheel outputs: samples, last state
+            if drag_on:
                 fd = -cd * v * abs(v)
                 chassis_xfrc[0] = fd * hx   # at the chassis CoM (no pitch moment from drag)
                 chassis_xfrc[1] = fd * hy
@@ -340,14 +382,19 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                 frame_sampler.sample(data, t)   # tyre forces of this step are in xfrc_applied
             # powers of the elements over this step (velocities at the step start); the tyre
             # set sums its own (tyres.sum_p, tyres.loss_sum_W)
-            p_brake = 0.0
-            for i in range(n_w):
-                p_brake += qfrc_constraint[spin_dof[i]] * spin_qvel[i][0]
+            if n_w == 4:
+                p_brake = (0.0 + c_item(k0) * v_item(k0) + c_item(k1) * v_item(k1)
+                           + c_item(k2) * v_item(k2) + c_item(k3) * v_item(k3))
+            else:
+                p_brake = 0.0
+                for k in spin_dof:
+                    p_brake += c_item(k) * v_item(k)
             s_brake += p_brake
-            s_cons += dot(qfrc_constraint, qvel) - p_brake
-            s_damp += dot(qfrc_damper, qvel)
+            s_cons += cons_dot(qvel) - p_brake
+            s_damp += damp_dot(qvel)
             if out:
-                gap = loop_closure_gap_m(model, data)
+                out_left = out_every
+                gap = closure()
                 if gap > closure_max:
                     closure_max = gap
                 v_ref = out_trace.speed(t)   # exact target at the sample time
@@ -360,11 +407,14 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                 speeds.append(v)
             if step == n_steps:
                 break
-            mujoco.mj_step2(model, data)
+            step2(model, data)
             t += dt
-            mujoco.mj_step1(model, data)
-            if progress is not None and step % prog_every == 0:
-                progress(step / n_steps)
+            step1(model, data)
+            if progress is not None:
+                prog_left -= 1
+                if prog_left == 0:
+                    prog_left = prog_every
+                    progress(step / n_steps)
         wall = _time.perf_counter() - wall0
         sp = tyres.sum_p
         w_drive = sp[0] * dt
@@ -425,15 +475,19 @@ def _check_finite(data, t):
 
 
 def _health(data, t, v, v_ref, gap, opt, n_w, spin_qvel):
-    if not (np.isfinite(data.qvel).all() and np.isfinite(data.qpos).all()
-            and np.isfinite(data.qacc).all()):
-        raise SimulationError("NaN or infinite state", time_s=t)
+    qvel = data.qvel
+    # one sum per array is finite exactly when every entry is (an overflow of the sum
+    # needs entries near 1e308, an exploding state: the full test then names it)
+    if not math.isfinite(qvel.sum() + data.qpos.sum() + data.qacc.sum()):
+        if not (np.isfinite(qvel).all() and np.isfinite(data.qpos).all()
+                and np.isfinite(data.qacc).all()):
+            raise SimulationError("NaN or infinite state", time_s=t)
     if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
         raise SimulationError("MuJoCo reports an unstable (bad) acceleration", time_s=t)
     if abs(v - v_ref) > opt.max_speed_error_mps:
         raise SimulationError(f"the car left the speed trace (v = {v:.2f} m/s, target "
                               f"{v_ref:.2f} m/s): exploding or stuck state", time_s=t)
-    qmax = float(np.abs(data.qvel).max())
+    qmax = max(float(qvel.max()), -float(qvel.min()))
     if qmax > opt.max_joint_speed:
         raise SimulationError(f"exploding state: a joint moves at {qmax:.3g} (rad|m)/s",
                               time_s=t)
@@ -455,30 +509,44 @@ class _Recorder:
                       f"slip_angle_{c}_rad", f"frr_{c}_N", f"loss_{c}_W"]
         self.cols = {k: np.zeros(n) for k in names}
         self.cap = n
+        self._scalar_cols = None
 
     def record(self, t, v, v_ref, x, R, heave, tyres, drive, brake):
         i = self.n
         if i >= self.cap:
             return
-        c = self.cols
-        c["time_s"][i] = t
-        c["speed_mps"][i] = v
-        c["target_speed_mps"][i] = v_ref
-        c["x_m"][i] = x
+        cols = self._scalar_cols
+        if cols is None:
+            c = self.cols
+            cols = self._scalar_cols = [c[k] for k in (
+                "time_s", "speed_mps", "target_speed_mps", "x_m", "pitch_rad", "heave_m",
+                "drive_torque_Nm", "brake_torque_Nm")]
+            # per wheel: the columns and the index into the tyre set's per-wheel state
+            self._wheel_cols = [tuple(c[f"{name}_{corner}_{unit}"] for name, unit in (
+                ("fz", "N"), ("fx", "N"), ("fy", "N"), ("frr", "N"), ("loss", "W"),
+                ("slip_angle", "rad"), ("toe", "rad"), ("camber", "rad")))
+                for corner in self.corners]
+        ct, cv, cvr, cx, cp, ch, cd, cb = cols
+        ct[i] = t
+        cv[i] = v
+        cvr[i] = v_ref
+        cx[i] = x
         # pitch positive nose-down (ISO 8855): the chassis x axis' z component is negative
-        c["pitch_rad"][i] = math.asin(max(-1.0, min(1.0, -R[6])))
-        c["heave_m"][i] = heave
-        c["drive_torque_Nm"][i] = drive
-        c["brake_torque_Nm"][i] = brake
-        for k, corner in enumerate(self.corners):
-            c[f"fz_{corner}_N"][i] = tyres.fz_N[k]
-            c[f"fx_{corner}_N"][i] = tyres.fx_N[k]
-            c[f"fy_{corner}_N"][i] = tyres.fy_N[k]
-            c[f"toe_{corner}_rad"][i] = tyres.toe_rad(k)
-            c[f"camber_{corner}_rad"][i] = tyres.camber_rad(k)
-            c[f"slip_angle_{corner}_rad"][i] = tyres.alpha_rad[k]
-            c[f"frr_{corner}_N"][i] = tyres.frr_N[k]
-            c[f"loss_{corner}_W"][i] = tyres.loss_W[k]
+        cp[i] = math.asin(max(-1.0, min(1.0, -R[6])))
+        ch[i] = heave
+        cd[i] = drive
+        cb[i] = brake
+        state = tyres._state
+        for k, (fz, fx, fy, frr, loss, sa, toe, cam) in enumerate(self._wheel_cols):
+            st = state[k]
+            fz[i] = st[0]
+            fx[i] = st[1]
+            fy[i] = st[2]
+            frr[i] = st[3]
+            loss[i] = st[5]
+            sa[i] = st[6]
+            toe[i] = tyres.toe_rad(k)
+            cam[i] = tyres.camber_rad(k)
         self.n = i + 1
 
     def arrays(self):

@@ -153,6 +153,11 @@ class TyreSet:
         self._chassis_xmat = data.xmat[self.chassis]
         self._chassis_cvel = data.cvel[self.chassis]
         self._chassis_xfrc = data.xfrc_applied[self.chassis]
+        self._chassis_w = data.cvel[self.chassis][0:3]
+        self._com_at_anchor = [
+            not model.body_ipos[b].any() and not model.jnt_pos[j].any()
+            for b, j in zip(self.wheel_body, self.spin_joint)]
+        self._views = None   # built by _prepare on the first apply
         # drive torque per wheel about its spin axis, N m, set by the simulation loop; it
         # acts between the wheel and the chassis (inboard final drive, drive shafts), so
         # its reaction goes to the body, not to the upright
@@ -194,59 +199,88 @@ class TyreSet:
                 e += 0.5 * p.radial_stiffness_Npm * dl * dl
         return e
 
-    def apply(self, dt: float) -> None:
-        """Compute the forces from the current state (after ``mj_step1``) and write them
-        into ``xfrc_applied`` of the wheel bodies; advance the slip states by ``dt``."""
+    def _prepare(self) -> None:
+        """Per-wheel tuples of array views and constants for :meth:`apply` (once)."""
         p = self.params
-        R0 = p.unloaded_radius_m
-        kr = p.radial_stiffness_Npm
-        cr = p.radial_damping_Nspm
-        ckap = p.slip_stiffness_per_N
-        sx = p.relaxation_long_m
-        sy = p.relaxation_lat_m
-        mu = p.friction_coefficient
-        clx = p.low_speed_damping_long_Nspm
-        cly = p.low_speed_damping_lat_Nspm
-        vlow = p.low_speed_mps
-        vramp = p.rr_ramp_mps
+        self._consts = (p.unloaded_radius_m, p.radial_stiffness_Npm, p.radial_damping_Nspm,
+                        p.slip_stiffness_per_N, p.relaxation_long_m, p.relaxation_lat_m,
+                        p.friction_coefficient, p.low_speed_damping_long_Nspm,
+                        p.low_speed_damping_lat_Nspm, p.low_speed_mps, p.rr_ramp_mps,
+                        p.cornering_stiffness_per_N)
+        # The hinge axis keeps its side of the car (a wheel cannot yaw by 90 deg against
+        # the chassis), so whether it must be turned to point left is decided once, in the
+        # state of the first call, as the per-step test did.
+        R = self._chassis_xmat.tolist()
+        hx, hy = R[0], R[3]
+        views = []
+        for i in range(self.n):
+            s0, s1, _ = self._xaxis[i].tolist()
+            flip = s1 * hx - s0 * hy < 0.0   # s . (chassis left axis in the road plane)
+            # the torque of the contact force is taken about the wheel's centre of mass;
+            # where that is the hinge anchor (body frame at the centre: xipos and xanchor
+            # are the same numbers) it is not read again
+            xp = None if self._com_at_anchor[i] else self._xipos[i]
+            views.append((self._xanchor[i], self._xaxis[i], self._cvel[i], xp,
+                          self._xfrc[i], flip))
+        self._views = views
+
+    def apply(self, dt: float, record: bool = True) -> None:
+        """Compute the forces from the current state (after ``mj_step1``) and write them
+        into ``xfrc_applied`` of the wheel bodies; advance the slip states by ``dt``.
+
+        ``record=False`` skips storing the per-wheel outputs (:attr:`fz_N`, ...), which
+        only the output samples read; the forces, states, powers and loss sums are the
+        same."""
+        views = self._views
+        if views is None:
+            self._prepare()
+            views = self._views
+        R0, kr, cr, ckap, sx, sy, mu, clx, cly, vlow, vramp, cstiff = self._consts
         road = self.road_z_m
         fast = self.fast
         cm0, cm1, cm2 = self._com.tolist()
-        R = self._chassis_xmat.tolist()
-        # chassis heading in the road plane
-        hx, hy = R[0], R[3]
-        hn = math.sqrt(hx * hx + hy * hy)
-        hx /= hn
-        hy /= hn
         p_rr = p_sx = p_sy = p_v = p_vd = p_dr = 0.0
-        wc0, wc1, wc2 = self._chassis_cvel[0:3].tolist()
         rt0 = rt1 = rt2 = 0.0   # drive reaction torque on the chassis
+        wc = None
         drive = self.drive_torque_Nm
         every = self.eval_every
         count = self._count
         hold = self._hold
         if dt > 0.0:
             self._count = count + 1
-        state = self._state
         lsum = self.loss_sum_W
+        uxs = self.ux
+        uys = self.uy
+        linear_lateral = self.linear_lateral
+        if record:
+            state = self._state
+            R = self._chassis_xmat.tolist()
+            # chassis heading in the road plane
+            hx, hy = R[0], R[3]
+            hn = math.sqrt(hx * hx + hy * hy)
+            hx /= hn
+            hy /= hn
         mirror_ok = False
         use_mirror = self.mirror
         m_fz = m_v = m_a = m_g = 0.0
         m_out = (0.0, 0.0, 0.0, 0.0)
-        xanchor, xaxis, cvel, xipos, xfrc = (self._xanchor, self._xaxis, self._cvel,
-                                             self._xipos, self._xfrc)
-        for i in range(self.n):
-            c0, c1, c2 = xanchor[i].tolist()
-            s0, s1, s2 = xaxis[i].tolist()
+        i = -1
+        for xa, xs, cv, xp, xf, flip in views:
+            i += 1
+            c0, c1, c2 = xa.tolist()
             # spin axis to the vehicle's left
-            if s1 * hx - s0 * hy < 0.0:  # s . (chassis left axis in road plane)
-                s0, s1, s2 = -s0, -s1, -s2
-            w0, w1, w2, v0, v1, v2 = cvel[i].tolist()
+            if flip:
+                s0, s1, s2 = xs.tolist()
+                s0 = -s0
+                s1 = -s1
+                s2 = -s2
+            else:
+                s0, s1, s2 = xs.tolist()
+            w0, w1, w2, v0, v1, v2 = cv.tolist()
             # x_t = s x n, n = (0, 0, 1)
-            xt0, xt1 = s1, -s0
-            nrm = math.sqrt(xt0 * xt0 + xt1 * xt1)
-            xt0 /= nrm
-            xt1 /= nrm
+            nrm = math.sqrt(s1 * s1 + s0 * s0)
+            xt0 = s1 / nrm
+            xt1 = -s0 / nrm
             # y_t = n x x_t = (-xt1, xt0, 0); d = s x x_t
             d0 = -s2 * xt1
             d1 = s2 * xt0
@@ -254,9 +288,10 @@ class TyreSet:
             cosg = -d2
             h = (c2 - road) / cosg
             delta = R0 - h
-            xf = xfrc[i]
             tq = drive[i]
             if tq != 0.0:
+                if wc is None:
+                    wc0, wc1, wc2 = wc = self._chassis_w.tolist()
                 rt0 -= tq * s0
                 rt1 -= tq * s1
                 rt2 -= tq * s2
@@ -267,17 +302,17 @@ class TyreSet:
                 xf[3] = tq * s0
                 xf[4] = tq * s1
                 xf[5] = tq * s2
-                state[i] = (0.0,) * 11 + (xt0, xt1, hx, hy)
-                self.ux[i] = 0.0
-                self.uy[i] = 0.0
+                if record:
+                    state[i] = (0.0,) * 11 + (xt0, xt1, hx, hy)
+                uxs[i] = 0.0
+                uys[i] = 0.0
                 continue
             # contact point and the velocity of the wheel's material point there
             P0 = c0 + h * d0
             P1 = c1 + h * d1
-            P2 = road
             r0 = P0 - cm0
             r1 = P1 - cm1
-            r2 = P2 - cm2
+            r2 = road - cm2
             vp0 = v0 + w1 * r2 - w2 * r1
             vp1 = v1 + w2 * r0 - w0 * r2
             vp2 = v2 + w0 * r1 - w1 * r0
@@ -292,26 +327,29 @@ class TyreSet:
             vsx = vp0 * xt0 + vp1 * xt1            # longitudinal slip velocity
             vsy = -vp0 * xt1 + vp1 * xt0           # lateral slip velocity (y_t)
             ddelta = -vc2 / cosg
-            fz = kr * delta + cr * ddelta
-            if fz < 0.0:
-                fz = 0.0
-            aVx = abs(Vx)
+            fzr = kr * delta + cr * ddelta
+            fz = fzr if fzr > 0.0 else 0.0
+            aVx = Vx if Vx >= 0.0 else -Vx
             # longitudinal slip state (implicit update, stable through standstill)
-            ux = (self.ux[i] - vsx * dt) / (1.0 + aVx * dt / sx)
+            ux = (uxs[i] - vsx * dt) / (1.0 + aVx * dt / sx)
             klong = ckap * fz / sx
             fmax = mu * fz
-            if klong * abs(ux) > fmax:
+            if klong * (ux if ux >= 0.0 else -ux) > fmax:
                 ux = math.copysign(fmax / klong, ux) if klong > 0.0 else 0.0
-            self.ux[i] = ux
-            lowf = 1.0 - aVx / vlow if aVx < vlow else 0.0
-            fx = klong * ux - clx * lowf * vsx
+            uxs[i] = ux
+            if aVx < vlow:
+                lowf = 1.0 - aVx / vlow
+                fx = klong * ux - clx * lowf * vsx
+            else:   # the low-speed dampers are off
+                lowf = 0.0
+                fx = klong * ux
             # lateral slip state
-            uy = (self.uy[i] - vsy * dt) / (1.0 + aVx * dt / sy)
+            uy = (uys[i] - vsy * dt) / (1.0 + aVx * dt / sy)
             if uy > sy:
                 uy = sy
             elif uy < -sy:
                 uy = -sy
-            self.uy[i] = uy
+            uys[i] = uy
             alpha = math.atan(uy / sy)
             sg = -(d0 * -xt1 + d1 * xt0)         # -d . y_t
             gamma = math.asin(sg if sg < 1.0 else 1.0)
@@ -342,9 +380,10 @@ class TyreSet:
                 fy = h1 * fz
                 mz = h2 * fz
                 loss = h3 * fz * aVx
-            if self.linear_lateral:
-                fy = p.cornering_stiffness_per_N * fz * alpha
-            fy -= cly * lowf * vsy
+            if linear_lateral:
+                fy = cstiff * fz * alpha
+            if lowf:
+                fy -= cly * lowf * vsy
             # friction circle (rarely active on the cycles)
             ft2 = fx * fx + fy * fy
             if ft2 > fmax * fmax and ft2 > 0.0:
@@ -354,7 +393,6 @@ class TyreSet:
             # force in world: fx x_t + fy y_t + fz n
             F0 = fx * xt0 - fy * xt1
             F1 = fx * xt1 + fy * xt0
-            F2 = fz
             # rolling resistance moment about s, opposing the spin, ramped near zero
             omega_s = w0 * s0 + w1 * s1 + w2 * s2
             ramp = Vx / vramp
@@ -365,25 +403,31 @@ class TyreSet:
             mrr = -frr * h * ramp
             mt = mrr + tq
             # torque about the wheel's centre of mass
-            g0, g1, g2 = xipos[i].tolist()
-            a0 = P0 - g0
-            a1 = P1 - g1
-            a2 = P2 - g2
+            if xp is None:
+                a0 = P0 - c0
+                a1 = P1 - c1
+                a2 = road - c2
+            else:
+                g0, g1, g2 = xp.tolist()
+                a0 = P0 - g0
+                a1 = P1 - g1
+                a2 = road - g2
             xf[0] = F0
             xf[1] = F1
-            xf[2] = F2
-            xf[3] = a1 * F2 - a2 * F1 + mt * s0
-            xf[4] = a2 * F0 - a0 * F2 + mt * s1
+            xf[2] = fz
+            xf[3] = a1 * fz - a2 * F1 + mt * s0
+            xf[4] = a2 * F0 - a0 * fz + mt * s1
             xf[5] = a0 * F1 - a1 * F0 + mt * s2 + mz
             # powers delivered to the system
             p_rr += mrr * omega_s
             p_sx += fx * vsx
             p_sy += fy * vsy + mz * w2
             p_v += fz * vp2
-            p_vd -= cr * ddelta * ddelta if kr * delta + cr * ddelta > 0.0 else 0.0
-            # record (one tuple per wheel: cheap to store, unpacked only at the output rate)
-            state[i] = (fz, fx, fy, frr, mz, loss, alpha, gamma, delta, Vx, omega_s,
-                        xt0, xt1, hx, hy)
+            if fzr > 0.0:
+                p_vd -= cr * ddelta * ddelta
+            if record:
+                state[i] = (fz, fx, fy, frr, mz, loss, alpha, gamma, delta, Vx, omega_s,
+                            xt0, xt1, hx, hy)
             lsum[i] += loss
         cx = self._chassis_xfrc
         cx[3] = rt0
