@@ -123,3 +123,16 @@ def test_paper_quick_end_to_end(tmp_path, monkeypatch):
     # a second call resumes: nothing re-runs
     again = paper.make_paper(out, quick=True, workers=1)
     assert again["n_runs"] == 12 and np.isfinite(again["tyre_load_exponent"])
+
+
+@pytest.mark.parametrize("make_args", [
+    lambda tmp: ["--out", tmp / "file.txt"],          # --out is a file
+    lambda tmp: ["--out", tmp / "p", "--workers", "0"],
+    lambda tmp: ["--quick"],                           # --out missing
+])
+def test_paper_cli_bad_input_is_one_line_exit_2(run_cli, tmp_path, make_args):
+    (tmp_path / "file.txt").write_text("x")
+    proc = run_cli("paper", *make_args(tmp_path))
+    assert proc.returncode == 2
+    assert len(proc.stderr.strip().splitlines()) == 1 and "Traceback" not in proc.stderr
+    assert (tmp_path / "file.txt").read_text() == "x" and not (tmp_path / "p").exists()
