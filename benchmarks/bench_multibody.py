@@ -3,7 +3,9 @@
 Prints, for a whole cycle (default FTP-75) on the MJCF SUV with the EBM tyre:
   * the real-time factor of the full loop (tyre elements, driver, audit, output),
   * the overhead ratio: full loop wall time / a bare ``mj_step`` loop of the same model
-    over the same number of steps (same time step and solver, no Python work per step),
+    over the same number of steps (same time step and solver, no Python work per step;
+    ``mj_step(model, data, nstep)`` in C), measured right after the run,
+  * the machine's load average at the start (2 shared cores: say it with the figures),
   * the tracking, loop-closure and energy-balance figures of the run,
   * with ``--halving``: the same cycle at half the time step and the relative change of
     the cycle's rolling loss (target < 0.2 %).
@@ -17,6 +19,7 @@ The machine is shared: the ratio (both loops measured back to back) is the robus
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import mujoco
@@ -75,6 +78,9 @@ def main():
     ap.add_argument("--all-cycles", action="store_true")
     a = ap.parse_args()
     cycles = ["nedc", "ftp75", "hwfet", "wltc", "us06"] if a.all_cycles else [a.cycle]
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
+          f"{load[2]:.2f} at the start (the figures below are from one run)")
     for name in cycles:
         cyc, s = one(name, a.dt, a.tyre, a.tyre_every)
         sim_wall = s["duration_s"] / s["real_time_factor"]
@@ -83,16 +89,21 @@ def main():
         pyloop = python_loop_s(n_steps, a.dt)
         print(f"{name}: {cyc.duration_s:.0f} s at dt = {a.dt * 1000:.1f} ms "
               f"({s['integrator']}, {s['solver']}), tyre {a.tyre} evaluated every "
-              f"{a.tyre_every} step(s)")
-        print(f"  real-time factor      {s['real_time_factor']:.1f}")
-        print(f"  loop wall time        {sim_wall:.1f} s; bare mj_step loop {bare:.1f} s; "
-              f"overhead ratio {sim_wall / bare:.2f}")
+              f"{a.tyre_every} step(s), {n_steps} steps")
+        print(f"  REAL-TIME FACTOR      {s['real_time_factor']:.1f}  (target >= 50, "
+              f"moonshot 100)")
+        print(f"  OVERHEAD RATIO        {sim_wall / bare:.2f}  (full loop {sim_wall:.1f} s / bare "
+              f"C mj_step loop {bare:.1f} s; target <= 1.5)")
+        print(f"  per step              full loop {sim_wall / n_steps * 1e6:.1f} us, "
+              f"bare mj_step {bare / n_steps * 1e6:.1f} us, Python work "
+              f"{(sim_wall - bare) / n_steps * 1e6:.1f} us")
         print(f"  python mj_step loop   {pyloop:.1f} s; overhead ratio against it "
               f"{sim_wall / pyloop:.2f}")
         print(f"  tracking              max {s['speed_error_max_kmh']:.3f} km/h, "
-              f"rms {s['speed_error_rms_kmh']:.4f} km/h")
-        print(f"  loop closure max      {s['loop_closure_max_m'] * 1000:.4f} mm")
-        print(f"  energy residual       {s['energy_balance_residual_rel'] * 100:.4f} % of drive work")
+              f"rms {s['speed_error_rms_kmh']:.4f} km/h (bounds 0.5 / 0.1)")
+        print(f"  loop closure max      {s['loop_closure_max_m'] * 1000:.4f} mm (bound 0.1 mm)")
+        print(f"  energy residual       {s['energy_balance_residual_rel'] * 100:.4f} % of drive "
+              f"work (bound 0.5 %)")
         print(f"  rolling loss          {s['rolling_loss_J'] / 1000:.3f} kJ "
               f"(conventional {s['rolling_loss_conventional_J'] / 1000:.3f} kJ, "
               f"{s['rolling_loss_rel_diff'] * 100:+.3f} %)")
@@ -101,7 +112,8 @@ def main():
             rel = (s2["rolling_loss_J"] - s["rolling_loss_J"]) / s["rolling_loss_J"]
             print(f"  dt halved to {a.dt * 500:.1f} ms: rolling loss {s2['rolling_loss_J'] / 1000:.3f} kJ, "
                   f"change {rel * 100:+.4f} % (target < 0.2 %); closure "
-                  f"{s2['loop_closure_max_m'] * 1000:.4f} mm; rtf {s2['real_time_factor']:.1f}")
+                  f"{s2['loop_closure_max_m'] * 1000:.4f} mm; energy residual "
+                  f"{s2['energy_balance_residual_rel'] * 100:.4f} %; rtf {s2['real_time_factor']:.1f}")
 
 
 if __name__ == "__main__":

@@ -248,6 +248,9 @@ class TyreSet:
         hold = self._hold
         if dt > 0.0:
             self._count = count + 1
+        # the wheel whose tyre model is evaluated at this step: (count + i) % every == 0
+        due = -1 if every == 1 else (-count) % every
+        sqrt, atan, asin = math.sqrt, math.atan, math.asin
         lsum = self.loss_sum_W
         uxs = self.ux
         uys = self.uy
@@ -278,7 +281,7 @@ class TyreSet:
                 s0, s1, s2 = xs.tolist()
             w0, w1, w2, v0, v1, v2 = cv.tolist()
             # x_t = s x n, n = (0, 0, 1)
-            nrm = math.sqrt(s1 * s1 + s0 * s0)
+            nrm = sqrt(s1 * s1 + s0 * s0)
             xt0 = s1 / nrm
             xt1 = -s0 / nrm
             # y_t = n x x_t = (-xt1, xt0, 0); d = s x x_t
@@ -350,10 +353,10 @@ class TyreSet:
             elif uy < -sy:
                 uy = -sy
             uys[i] = uy
-            alpha = math.atan(uy / sy)
+            alpha = atan(uy / sy)
             sg = -(d0 * -xt1 + d1 * xt0)         # -d . y_t
-            gamma = math.asin(sg if sg < 1.0 else 1.0)
-            if every == 1 or (count + i) % every == 0:
+            gamma = asin(sg if sg < 1.0 else 1.0)
+            if due < 0 or i % every == due:
                 # A right wheel whose inputs mirror its left partner's (same load and speed,
                 # opposite slip angle and camber, to round-off) reuses that evaluation with
                 # F_y and M_z negated: the tyre interface guarantees F_y(-a,-g) = -F_y(a,g)
@@ -387,7 +390,7 @@ class TyreSet:
             # friction circle (rarely active on the cycles)
             ft2 = fx * fx + fy * fy
             if ft2 > fmax * fmax and ft2 > 0.0:
-                sc = fmax / math.sqrt(ft2)
+                sc = fmax / sqrt(ft2)
                 fx *= sc
                 fy *= sc
             # force in world: fx x_t + fy y_t + fz n
