@@ -107,6 +107,7 @@ def test_paper_quick_end_to_end(tmp_path, monkeypatch):
     share = (nedc.rolling_loss_by_wheel_FL_J + nedc.rolling_loss_by_wheel_FR_J) / nedc.rolling_loss_J
     assert f"front share {100 * share:.1f} %" in report
     assert "Not run: not-registered" in report
+    assert f"the runs took {results.wall_time_s.sum():.0f} s of compute" in report
     assert report.count("| halfcar |") == 1
     rows = [line for line in report.splitlines() if re.match(r"\| \d \|", line)]
     assert len(rows) == 6  # one table row per finding, no cell breaking out of its column
