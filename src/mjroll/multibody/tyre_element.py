@@ -113,7 +113,8 @@ class TyreSet:
     """
 
     def __init__(self, model, data, wheels, chassis_body_id, fast, params=None,
-                 road_z_m: float = 0.0, eval_every: int = 1, mirror: bool = True):
+                 road_z_m: float = 0.0, eval_every: int = 1, mirror: bool = True,
+                 compiled: bool | None = None):
         self.params = params or TyreElementParams()
         self.fast = fast
         # Multi-rate option: the tyre model (fast path) is evaluated for each wheel every
@@ -162,7 +163,6 @@ class TyreSet:
         # acts between the wheel and the chassis (inboard final drive, drive shafts), so
         # its reaction goes to the body, not to the upright
         self.drive_torque_Nm = [0.0] * len(wheels)
-        self.p_drive_W = 0.0
         # state
         self.ux = [0.0] * self.n
         self.uy = [0.0] * self.n
@@ -172,12 +172,9 @@ class TyreSet:
         self.loss_sum_W = [0.0] * self.n   # sum over steps of each wheel's loss power
         # sums over steps of the powers delivered to the system (times dt: work)
         self.sum_p = [0.0] * 6   # drive, rolling resistance, slip x, slip y, vertical, vdamp
-        # powers delivered to the multibody system by each term (summed over wheels), W
-        self.p_rr_W = 0.0
-        self.p_slip_x_W = 0.0
-        self.p_slip_y_W = 0.0
-        self.p_vert_W = 0.0
-        self.p_vdamp_W = 0.0   # vertical damper power (<= 0)
+        # powers delivered to the multibody system by each term (summed over wheels) in
+        # the last step, W: drive, rolling resistance, slip x, slip y, vertical, vdamp
+        self._pw = (0.0,) * 6
         # left (+1) / right (-1) from the design position: the wheel centre's lateral
         # offset in the chassis frame decides
         self._side = []
@@ -187,6 +184,19 @@ class TyreSet:
             a = data.xanchor[j]
             dy = sum((a[i] - cx[i]) * R[3 * i + 1] for i in range(3))
             self._side.append(1.0 if dy >= 0.0 else -1.0)
+        # the compiled element (same arithmetic, see mjroll.multibody._ctyre) unless asked
+        # not to or unavailable
+        self._c = None
+        if compiled is not False:
+            from mjroll.multibody import _ctyre
+
+            lib = _ctyre.library()
+            if lib is None and compiled:
+                raise RuntimeError("the compiled tyre element is not available")
+            if lib is not None:
+                self._c = lib
+                self._setup_compiled(lib, data)
+                self.apply = self._apply_compiled
 
     # -- stored energy of the element (for the energy audit) -------------------------------
     def stored_energy_J(self) -> float:
@@ -436,12 +446,7 @@ class TyreSet:
         cx[3] = rt0
         cx[4] = rt1
         cx[5] = rt2
-        self.p_drive_W = p_dr
-        self.p_rr_W = p_rr
-        self.p_slip_x_W = p_sx
-        self.p_slip_y_W = p_sy
-        self.p_vert_W = p_v
-        self.p_vdamp_W = p_vd
+        self._pw = (p_dr, p_rr, p_sx, p_sy, p_v, p_vd)
         sp = self.sum_p
         sp[0] += p_dr
         sp[1] += p_rr
@@ -449,6 +454,131 @@ class TyreSet:
         sp[3] += p_sy
         sp[4] += p_v
         sp[5] += p_vd
+
+    p_drive_W = property(lambda self: float(self._pw[0]), doc="drive power (last step), W")
+    p_rr_W = property(lambda self: float(self._pw[1]), doc="rolling resistance power, W")
+    p_slip_x_W = property(lambda self: float(self._pw[2]), doc="longitudinal slip power, W")
+    p_slip_y_W = property(lambda self: float(self._pw[3]), doc="lateral slip power, W")
+    p_vert_W = property(lambda self: float(self._pw[4]), doc="vertical force power, W")
+    p_vdamp_W = property(lambda self: float(self._pw[5]), doc="vertical damper power (<= 0), W")
+
+    # -- compiled path ----------------------------------------------------------------------
+    def _setup_compiled(self, lib, data) -> None:
+        """Work array and pointer table of the C element (:mod:`mjroll.multibody._ctyre`):
+        the slip states, drive torques and sums live in the work array (numpy views keep
+        the attribute names)."""
+        import ctypes
+
+        import numpy as np
+
+        from mjroll.multibody import _ctyre
+
+        n = self.n
+        lay = _ctyre.layout(n)
+        if lib.mjroll_tyre_size(n) != lay["size"]:
+            raise RuntimeError("compiled tyre element: work-array layout mismatch")
+        W = np.zeros(lay["size"])
+        p = self.params
+        W[:_ctyre.N_CFG] = (p.unloaded_radius_m, p.radial_stiffness_Npm,
+                            p.radial_damping_Nspm, p.slip_stiffness_per_N,
+                            p.relaxation_long_m, p.relaxation_lat_m, p.friction_coefficient,
+                            p.low_speed_damping_long_Nspm, p.low_speed_damping_lat_Nspm,
+                            p.low_speed_mps, p.rr_ramp_mps, p.cornering_stiffness_per_N,
+                            self.road_z_m, self.eval_every, 1.0 if self.linear_lateral else 0.0,
+                            n)
+        ptrs = []
+        for i in range(n):
+            ptrs += [self._xanchor[i].ctypes.data, self._xaxis[i].ctypes.data,
+                     self._cvel[i].ctypes.data, self._xipos[i].ctypes.data,
+                     self._xfrc[i].ctypes.data]
+        ptrs += [self._com.ctypes.data, self._chassis_w.ctypes.data,
+                 self._chassis_xfrc.ctypes.data, self._chassis_xmat.ctypes.data]
+        self._P = np.array(ptrs, dtype=np.uint64)
+        self._W = W
+        self._lay = lay
+        self._Pp = ctypes.c_void_p(self._P.ctypes.data)
+        self._Wp = ctypes.c_void_p(W.ctypes.data)
+        self._Wc = (ctypes.c_double * W.size).from_address(W.ctypes.data)   # scalar access
+        self._c_double = ctypes.c_double
+        self._dt_c = (None, None)
+        self._phase1 = lib.mjroll_tyre_phase1
+        self._phase2 = lib.mjroll_tyre_phase2
+        self._tin = W[lay["tin"]:lay["tin"] + 5 * n]
+        self._state_view = W[lay["state"]:lay["state"] + _ctyre.N_STATE * n]
+        self.drive_torque_Nm = W[lay["drv"]:lay["drv"] + n]
+        self.ux = W[lay["ux"]:lay["ux"] + n]
+        self.uy = W[lay["uy"]:lay["uy"] + n]
+        self.sum_p = W[lay["sump"]:lay["sump"] + 6]
+        self.loss_sum_W = W[lay["lsum"]:lay["lsum"] + n]
+        self._pw = W[lay["pw"]:lay["pw"] + 6]
+        # keep data alive as long as the pointers are used
+        self._data_ref = data
+
+    @property
+    def compiled(self) -> bool:
+        """True when :meth:`apply` runs the compiled element."""
+        return self._c is not None
+
+    def _apply_compiled(self, dt: float, record: bool = True) -> None:
+        if self._views is None:
+            self._prepare()
+            lay = self._lay
+            for i, v in enumerate(self._views):
+                self._W[lay["flip"] + i] = 1.0 if v[5] else 0.0
+                self._W[lay["caa"] + i] = 1.0 if v[3] is None else 0.0
+        dtc = self._dt_c
+        if dtc[0] != dt:
+            dtc = self._dt_c = (dt, self._c_double(dt))
+        Pp, Wp = self._Pp, self._Wp
+        self._phase1(Pp, Wp, dtc[1])
+        n = self.n
+        every = self.eval_every
+        count = self._count
+        if dt > 0.0:
+            self._count = count + 1
+        fast = self.fast
+        Wc = self._Wc
+        t0 = self._lay["tin"]
+        o0 = self._lay["tout"]
+        mask = 0
+        if every == 1:
+            tin = self._tin.tolist()
+            mirror_ok = False
+            use_mirror = self.mirror
+            m_fz = m_v = m_a = m_g = 0.0
+            m_out = (0.0, 0.0, 0.0, 0.0)
+            for i in range(n):
+                k = 5 * i
+                if not tin[k + 4]:
+                    continue   # airborne
+                fz, aVx, alpha, gamma = tin[k], tin[k + 1], tin[k + 2], tin[k + 3]
+                # mirror reuse, as in the Python path (apply)
+                if (i & 1 and mirror_ok and abs(fz - m_fz) <= 1e-9 * m_fz
+                        and abs(aVx - m_v) <= 1e-9 * m_v + 1e-12
+                        and abs(alpha + m_a) <= 1e-12 and abs(gamma + m_g) <= 1e-12):
+                    r = (m_out[0], -m_out[1], -m_out[2], m_out[3])
+                    self.mirror_hits += 1
+                else:
+                    r = fast(fz, aVx, alpha, gamma)
+                    if use_mirror and not i & 1:
+                        m_fz, m_v, m_a, m_g = fz, aVx, alpha, gamma
+                        m_out = r
+                        mirror_ok = True
+                o = o0 + 4 * i
+                Wc[o], Wc[o + 1], Wc[o + 2], Wc[o + 3] = r
+                mask |= 1 << i
+        else:
+            for i in range((-count) % every, n, every):
+                k = t0 + 5 * i
+                if Wc[k + 4]:
+                    o = o0 + 4 * i
+                    Wc[o], Wc[o + 1], Wc[o + 2], Wc[o + 3] = fast(Wc[k], Wc[k + 1],
+                                                                  Wc[k + 2], Wc[k + 3])
+                    mask |= 1 << i
+        self._phase2(Pp, Wp, mask, 1 if record else 0)
+        if record:
+            st = self._state_view.tolist()
+            self._state = [tuple(st[15 * i:15 * i + 15]) for i in range(n)]
 
     def _col(self, k):
         return [st[k] for st in self._state]

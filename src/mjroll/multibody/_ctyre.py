@@ -1,0 +1,299 @@
+"""Compiled inner loop of the tyre force element (:class:`mjroll.multibody.tyre_element.TyreSet`).
+
+The element's arithmetic per wheel and step (contact geometry, slip states, forces,
+torques, powers) is the same as the Python path of ``TyreSet.apply``, written in C in the
+same order of operations (and compiled without floating-point contraction), so both give
+the same numbers; the tyre model itself (its fast path, any Python callable) is still
+called from Python between the two C phases:
+
+    phase1   geometry, velocities, slip states -> the tyre model's inputs per wheel
+    (Python) the tyre model for the wheels due at this step
+    phase2   held outputs for the other wheels, forces -> xfrc_applied, powers, sums
+
+The library is built on first use with the system C compiler (``cc``, or ``$CC``) into the
+cache directory (``MJROLL_CACHE_DIR``, else ``~/.cache/mjroll``), under a name that hashes
+the source and the flags. Without a compiler, or with ``MJROLL_PURE_PYTHON=1``,
+:func:`library` returns None and the element runs its Python path.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import hashlib
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+# layout of the work array W (doubles); per-wheel blocks of N_SCR scratch values
+CFG = ("R0", "kr", "cr", "ckap", "sx", "sy", "mu", "clx", "cly", "vlow", "vramp", "cstiff",
+       "road", "every", "linear", "n")
+N_CFG = 16
+N_SCR = 40
+N_STATE = 15
+
+C_SOURCE = r"""
+#include <math.h>
+#include <stdint.h>
+
+#define NCFG 16
+#define NSCR 40
+#define NSTATE 15
+/* W: cfg[16] | flip[n] | com_at_anchor[n] | drive[n] | ux[n] | uy[n] | tin[5n] | tout[4n]
+      | hold[4n] | state[15n] | sum_p[6] | lsum[n] | pw[6] | scr[NSCR n] */
+typedef struct { int flip, caa, drv, ux, uy, tin, tout, hold, state, sump, lsum, pw, scr; } lay_t;
+static lay_t layout(int n) {
+    lay_t L; int o = NCFG;
+    L.flip = o; o += n; L.caa = o; o += n; L.drv = o; o += n; L.ux = o; o += n;
+    L.uy = o; o += n; L.tin = o; o += 5 * n; L.tout = o; o += 4 * n; L.hold = o; o += 4 * n;
+    L.state = o; o += NSTATE * n; L.sump = o; o += 6; L.lsum = o; o += n; L.pw = o; o += 6;
+    L.scr = o; return L;
+}
+int mjroll_tyre_size(int n) { lay_t L = layout(n); return L.scr + NSCR * n; }
+
+/* P: per wheel xanchor, xaxis, cvel, xipos, xfrc; then com, chassis cvel, chassis xfrc,
+   chassis xmat */
+void mjroll_tyre_phase1(const uint64_t* P, double* W, double dt) {
+    const int n = (int)W[15];
+    const lay_t L = layout(n);
+    const double R0 = W[0], kr = W[1], cr = W[2], ckap = W[3], sx = W[4], sy = W[5];
+    const double mu = W[6], clx = W[7], vlow = W[9], road = W[12];
+    const double* com = (const double*)P[5 * n];
+    const double cm0 = com[0], cm1 = com[1], cm2 = com[2];
+    for (int i = 0; i < n; i++) {
+        const double* xa = (const double*)P[5 * i];
+        const double* xs = (const double*)P[5 * i + 1];
+        const double* cv = (const double*)P[5 * i + 2];
+        double* S = W + L.scr + NSCR * i;
+        double* tin = W + L.tin + 5 * i;
+        double c0 = xa[0], c1 = xa[1], c2 = xa[2];
+        double s0 = xs[0], s1 = xs[1], s2 = xs[2];
+        if (W[L.flip + i] != 0.0) { s0 = -s0; s1 = -s1; s2 = -s2; }
+        double w0 = cv[0], w1 = cv[1], w2 = cv[2], v0 = cv[3], v1 = cv[4], v2 = cv[5];
+        double nrm = sqrt(s1 * s1 + s0 * s0);
+        double xt0 = s1 / nrm;
+        double xt1 = -s0 / nrm;
+        double d0 = -s2 * xt1;
+        double d1 = s2 * xt0;
+        double d2 = s0 * xt1 - s1 * xt0;
+        double cosg = -d2;
+        double h = (c2 - road) / cosg;
+        double delta = R0 - h;
+        S[0] = c0; S[1] = c1; S[2] = c2; S[3] = s0; S[4] = s1; S[5] = s2;
+        S[6] = w0; S[7] = w1; S[8] = w2; S[9] = xt0; S[10] = xt1; S[11] = h; S[12] = delta;
+        if (delta <= 0.0) {
+            S[39] = 1.0;   /* airborne */
+            W[L.ux + i] = 0.0;
+            W[L.uy + i] = 0.0;
+            tin[4] = 0.0;
+            continue;
+        }
+        S[39] = 0.0;
+        double P0 = c0 + h * d0;
+        double P1 = c1 + h * d1;
+        double r0 = P0 - cm0, r1 = P1 - cm1, r2 = road - cm2;
+        double vp0 = v0 + w1 * r2 - w2 * r1;
+        double vp1 = v1 + w2 * r0 - w0 * r2;
+        double vp2 = v2 + w0 * r1 - w1 * r0;
+        double q0 = c0 - cm0, q1 = c1 - cm1, q2 = c2 - cm2;
+        double vc0 = v0 + w1 * q2 - w2 * q1;
+        double vc1 = v1 + w2 * q0 - w0 * q2;
+        double vc2 = v2 + w0 * q1 - w1 * q0;
+        double Vx = vc0 * xt0 + vc1 * xt1;
+        double vsx = vp0 * xt0 + vp1 * xt1;
+        double vsy = -vp0 * xt1 + vp1 * xt0;
+        double ddelta = -vc2 / cosg;
+        double fzr = kr * delta + cr * ddelta;
+        double fz = fzr > 0.0 ? fzr : 0.0;
+        double aVx = Vx >= 0.0 ? Vx : -Vx;
+        double ux = (W[L.ux + i] - vsx * dt) / (1.0 + aVx * dt / sx);
+        double klong = ckap * fz / sx;
+        double fmax = mu * fz;
+        if (klong * (ux >= 0.0 ? ux : -ux) > fmax)
+            ux = klong > 0.0 ? copysign(fmax / klong, ux) : 0.0;
+        W[L.ux + i] = ux;
+        double lowf, fx;
+        if (aVx < vlow) { lowf = 1.0 - aVx / vlow; fx = klong * ux - clx * lowf * vsx; }
+        else { lowf = 0.0; fx = klong * ux; }
+        double uy = (W[L.uy + i] - vsy * dt) / (1.0 + aVx * dt / sy);
+        if (uy > sy) uy = sy; else if (uy < -sy) uy = -sy;
+        W[L.uy + i] = uy;
+        double alpha = atan(uy / sy);
+        double sg = -(d0 * -xt1 + d1 * xt0);
+        double gamma = asin(sg < 1.0 ? sg : 1.0);
+        S[13] = P0; S[14] = P1; S[15] = vp2; S[16] = vsx; S[17] = vsy; S[18] = Vx;
+        S[19] = ddelta; S[20] = fzr; S[21] = fz; S[22] = fx; S[23] = lowf; S[24] = fmax;
+        S[25] = alpha; S[26] = gamma; S[27] = aVx;
+        tin[0] = fz; tin[1] = aVx; tin[2] = alpha; tin[3] = gamma; tin[4] = 1.0;
+    }
+}
+
+/* mask: bit i set = the tyre outputs of wheel i are in tout (evaluated now) */
+void mjroll_tyre_phase2(const uint64_t* P, double* W, int mask, int record) {
+    const int n = (int)W[15];
+    const lay_t L = layout(n);
+    const double cr = W[2], cly = W[8], vramp = W[10], cstiff = W[11], road = W[12];
+    const int every = (int)W[13], linear = W[14] != 0.0;
+    double p_rr = 0.0, p_sx = 0.0, p_sy = 0.0, p_v = 0.0, p_vd = 0.0, p_dr = 0.0;
+    double rt0 = 0.0, rt1 = 0.0, rt2 = 0.0;
+    const double* wc = (const double*)P[5 * n + 1];
+    double hx = 1.0, hy = 0.0;
+    if (record) {
+        const double* R = (const double*)P[5 * n + 3];
+        hx = R[0]; hy = R[3];
+        double hn = sqrt(hx * hx + hy * hy);
+        hx /= hn; hy /= hn;
+    }
+    for (int i = 0; i < n; i++) {
+        double* S = W + L.scr + NSCR * i;
+        double* xf = (double*)P[5 * i + 4];
+        double* st = W + L.state + NSTATE * i;
+        double s0 = S[3], s1 = S[4], s2 = S[5], w0 = S[6], w1 = S[7], w2 = S[8];
+        double xt0 = S[9], xt1 = S[10], h = S[11];
+        double tq = W[L.drv + i];
+        if (tq != 0.0) {
+            rt0 -= tq * s0; rt1 -= tq * s1; rt2 -= tq * s2;
+            p_dr += tq * ((w0 - wc[0]) * s0 + (w1 - wc[1]) * s1 + (w2 - wc[2]) * s2);
+        }
+        if (S[39] != 0.0) {
+            xf[0] = xf[1] = xf[2] = 0.0;
+            xf[3] = tq * s0; xf[4] = tq * s1; xf[5] = tq * s2;
+            if (record) {
+                for (int k = 0; k < 11; k++) st[k] = 0.0;
+                st[11] = xt0; st[12] = xt1; st[13] = hx; st[14] = hy;
+            }
+            continue;
+        }
+        double P0 = S[13], P1 = S[14], vp2 = S[15], vsx = S[16], vsy = S[17], Vx = S[18];
+        double ddelta = S[19], fzr = S[20], fz = S[21], fx = S[22], lowf = S[23];
+        double fmax = S[24], alpha = S[25], gamma = S[26], aVx = S[27];
+        double frr, fy, mz, loss;
+        double* hold = W + L.hold + 4 * i;
+        if (mask & (1 << i)) {
+            const double* to = W + L.tout + 4 * i;
+            frr = to[0]; fy = to[1]; mz = to[2]; loss = to[3];
+            if (every > 1) {
+                double ifz = fz > 0.0 ? 1.0 / fz : 0.0;
+                hold[0] = frr * ifz; hold[1] = fy * ifz; hold[2] = mz * ifz;
+                hold[3] = aVx > 1e-6 ? loss * ifz / aVx : 0.0;
+            }
+        } else {
+            frr = hold[0] * fz; fy = hold[1] * fz; mz = hold[2] * fz;
+            loss = hold[3] * fz * aVx;
+        }
+        if (linear) fy = cstiff * fz * alpha;
+        if (lowf != 0.0) fy -= cly * lowf * vsy;
+        double ft2 = fx * fx + fy * fy;
+        if (ft2 > fmax * fmax && ft2 > 0.0) {
+            double sc = fmax / sqrt(ft2);
+            fx *= sc; fy *= sc;
+        }
+        double F0 = fx * xt0 - fy * xt1;
+        double F1 = fx * xt1 + fy * xt0;
+        double omega_s = w0 * s0 + w1 * s1 + w2 * s2;
+        double ramp = Vx / vramp;
+        if (ramp > 1.0) ramp = 1.0; else if (ramp < -1.0) ramp = -1.0;
+        double mrr = -frr * h * ramp;
+        double mt = mrr + tq;
+        double a0, a1, a2;
+        if (W[L.caa + i] != 0.0) {
+            a0 = P0 - S[0]; a1 = P1 - S[1]; a2 = road - S[2];
+        } else {
+            const double* g = (const double*)P[5 * i + 3];
+            a0 = P0 - g[0]; a1 = P1 - g[1]; a2 = road - g[2];
+        }
+        xf[0] = F0; xf[1] = F1; xf[2] = fz;
+        xf[3] = a1 * fz - a2 * F1 + mt * s0;
+        xf[4] = a2 * F0 - a0 * fz + mt * s1;
+        xf[5] = a0 * F1 - a1 * F0 + mt * s2 + mz;
+        p_rr += mrr * omega_s;
+        p_sx += fx * vsx;
+        p_sy += fy * vsy + mz * w2;
+        p_v += fz * vp2;
+        if (fzr > 0.0) p_vd -= cr * ddelta * ddelta;
+        if (record) {
+            st[0] = fz; st[1] = fx; st[2] = fy; st[3] = frr; st[4] = mz; st[5] = loss;
+            st[6] = alpha; st[7] = gamma; st[8] = S[12]; st[9] = Vx; st[10] = omega_s;
+            st[11] = xt0; st[12] = xt1; st[13] = hx; st[14] = hy;
+        }
+        W[L.lsum + i] += loss;
+    }
+    double* cx = (double*)P[5 * n + 2];
+    cx[3] = rt0; cx[4] = rt1; cx[5] = rt2;
+    double* pw = W + L.pw;
+    pw[0] = p_dr; pw[1] = p_rr; pw[2] = p_sx; pw[3] = p_sy; pw[4] = p_v; pw[5] = p_vd;
+    double* sp = W + L.sump;
+    sp[0] += p_dr; sp[1] += p_rr; sp[2] += p_sx; sp[3] += p_sy; sp[4] += p_v; sp[5] += p_vd;
+}
+"""
+
+FLAGS = ["-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math"]
+
+
+def layout(n: int) -> dict:
+    """Offsets of the blocks of the work array (as the C ``layout``)."""
+    o = N_CFG
+    out = {}
+    for name, size in (("flip", n), ("caa", n), ("drv", n), ("ux", n), ("uy", n),
+                       ("tin", 5 * n), ("tout", 4 * n), ("hold", 4 * n),
+                       ("state", N_STATE * n), ("sump", 6), ("lsum", n), ("pw", 6)):
+        out[name] = o
+        o += size
+    out["scr"] = o
+    out["size"] = o + N_SCR * n
+    return out
+
+
+_LIB = None
+_TRIED = False
+
+
+def _cache_dir() -> Path | None:
+    root = os.environ.get("MJROLL_CACHE_DIR")
+    if root == "":
+        return Path(tempfile.gettempdir()) / f"mjroll-{os.getuid() if hasattr(os, 'getuid') else 0}"
+    if root is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        root = os.path.join(base, "mjroll")
+    return Path(root)
+
+
+def _build() -> ctypes.CDLL | None:
+    cc = os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")
+    if not cc:
+        return None
+    key = hashlib.sha256((C_SOURCE + " ".join(FLAGS) + cc + sys.platform).encode()).hexdigest()
+    d = _cache_dir()
+    lib = d / f"ctyre_{key[:20]}.so"
+    if not lib.is_file():
+        d.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryDirectory(dir=d) as tmp:
+            src = Path(tmp) / "ctyre.c"
+            src.write_text(C_SOURCE)
+            out = Path(tmp) / "ctyre.so"
+            subprocess.run([cc, *FLAGS, "-o", str(out), str(src), "-lm"], check=True,
+                           capture_output=True, timeout=120)
+            os.replace(out, lib)   # atomic: another process may build the same file
+    L = ctypes.CDLL(str(lib))
+    L.mjroll_tyre_size.restype = ctypes.c_int
+    L.mjroll_tyre_size.argtypes = [ctypes.c_int]
+    L.mjroll_tyre_phase1.restype = None
+    L.mjroll_tyre_phase2.restype = None
+    return L
+
+
+def library() -> ctypes.CDLL | None:
+    """The compiled element (built on first use), or None (no compiler, build failed, or
+    ``MJROLL_PURE_PYTHON=1``)."""
+    global _LIB, _TRIED
+    if os.environ.get("MJROLL_PURE_PYTHON", "") not in ("", "0"):
+        return None
+    if not _TRIED:
+        _TRIED = True
+        try:
+            _LIB = _build()
+        except (OSError, subprocess.SubprocessError):
+            _LIB = None
+    return _LIB
