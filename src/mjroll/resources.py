@@ -26,3 +26,32 @@ def data_file(name: str, filename: str) -> Path:
     if not path.is_file():
         raise FileNotFoundError(f"mjroll data file {name}/{filename} not found (broken install?)")
     return path
+
+
+_FINGERPRINT: str | None = None
+
+
+def code_fingerprint() -> str:
+    """SHA-256 (hex) of mjroll's own code and data: every file of the installed package
+    (``*.py``, the shipped vehicle, tyre, MJCF and cycle files), in a fixed order.
+
+    Two processes with the same fingerprint compute the same numbers from the same inputs,
+    so a finished sweep run is reused only when the code that made it is the one running
+    now (a version number alone does not change while the code is being developed).
+    """
+    global _FINGERPRINT
+    if _FINGERPRINT is None:
+        import hashlib
+
+        h = hashlib.sha256()
+        roots = [("pkg", _PACKAGE_DIR)]
+        if not (_PACKAGE_DIR / "_data").is_dir():  # source tree: the data live beside src/
+            roots += [(name, data_dir(name)) for name in ("cycles", "mjcf")]
+        for label, root in roots:
+            for path in sorted(root.rglob("*")):
+                if path.is_file() and path.suffix not in (".pyc", ".pyo") \
+                        and "__pycache__" not in path.parts:
+                    h.update(f"{label}/{path.relative_to(root).as_posix()}\0".encode())
+                    h.update(path.read_bytes())
+        _FINGERPRINT = h.hexdigest()
+    return _FINGERPRINT

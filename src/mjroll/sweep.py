@@ -46,6 +46,10 @@ import numpy as np
 import pandas as pd
 
 from mjroll import __version__
+from mjroll.resources import code_fingerprint
+
+# What made a result: the version and a fingerprint of the code and data that ran.
+BUILD = f"{__version__}+code.{code_fingerprint()[:16]}"
 from mjroll.errors import InputError, MjrollError
 from mjroll.output import write_csv, write_json, write_parquet
 
@@ -149,12 +153,12 @@ def vehicle_fingerprint(vehicle: str | None) -> str:
     return "builtin:" + _sha256(canonical_json(default_vehicle().to_dict()).encode())
 
 
-def run_key(inputs: dict, *, cycle_fp: dict, vehicle_fp: str, version: str = __version__) -> str:
+def run_key(inputs: dict, *, cycle_fp: dict, vehicle_fp: str, version: str = BUILD) -> str:
     """The run key: SHA-256 (hex, first 20 digits) of the canonical JSON of a run's inputs.
 
     ``inputs`` is :meth:`RunSpec.inputs`; the cycle and the vehicle enter by content
-    (``cycle_fp``, ``vehicle_fp``), not by path, and the mjroll version is part of it, so
-    a new version recomputes everything.
+    (``cycle_fp``, ``vehicle_fp``), not by path, and the mjroll build (version and code
+    fingerprint, :data:`BUILD`) is part of it, so changed code recomputes everything.
     """
     doc = {
         "cycle": cycle_fp,
@@ -280,7 +284,7 @@ def expand_grid(
             "vehicle": vehicle,
         }
         key = run_key(inputs, cycle_fp=cycle_fps[cycle], vehicle_fp=vehicle_fps[vehicle])
-        specs.append(RunSpec(**inputs, key=key, mjroll_version=__version__,
+        specs.append(RunSpec(**inputs, key=key, mjroll_version=BUILD,
                              keep_timeseries=keep_timeseries, cycle_obj=cycle_objs[cycle],
                              vehicle_obj=vehicle_objs[vehicle]))
     return specs
@@ -330,9 +334,9 @@ def execute(spec: RunSpec, runner: str | Callable = "mjroll.sweep:run_spec") -> 
     "error_type", "traceback_tail"}``.
     """
     try:
-        if spec.mjroll_version != __version__:
+        if spec.mjroll_version != BUILD:
             raise RuntimeError(
-                f"worker runs mjroll {__version__}, the sweep was planned with "
+                f"worker runs mjroll {BUILD}, the sweep was planned with "
                 f"{spec.mjroll_version}: results would not be comparable"
             )
         result = _resolve(runner)(spec)
@@ -604,7 +608,7 @@ def run_sweep(
     write_parquet(out_dir / "results.parquet", results)
     result = SweepResult(results, out_dir, len(specs), n_skipped, len(todo), len(failed), failed)
     write_json(out_dir / "sweep.json", {
-        **result.to_dict(), "mjroll_version": __version__,
+        **result.to_dict(), "mjroll_version": __version__, "mjroll_build": BUILD,
         "grid": [dict(spec.inputs(), key=spec.key) for spec in specs],
     })
     return result
