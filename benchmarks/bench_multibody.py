@@ -4,7 +4,8 @@ Prints, for a whole cycle (default FTP-75) on the MJCF SUV with the EBM tyre:
   * the real-time factor of the full loop (tyre elements, driver, audit, output),
   * the overhead ratio: full loop wall time / a bare ``mj_step`` loop of the same model
     over the same number of steps (same time step and solver, no Python work per step;
-    ``mj_step(model, data, nstep)`` in C), measured right after the run,
+    ``mj_step(model, data, nstep)`` in C), the mean of one timing right before and one
+    right after the run,
   * the machine's load average at the start (2 shared cores: say it with the figures),
   * the tracking, loop-closure and energy-balance figures of the run,
   * with ``--halving``: the same cycle at half the time step and the relative change of
@@ -82,10 +83,13 @@ def main():
     print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
           f"{load[2]:.2f} at the start (the figures below are from one run)")
     for name in cycles:
+        n_steps = int(round((load_cycle(name).duration_s + 1.5) / a.dt))
+        # the bare loop before and after the run: the load of the shared machine moves
+        bare_before = bare_loop_s(n_steps, a.dt)
         cyc, s = one(name, a.dt, a.tyre, a.tyre_every)
         sim_wall = s["duration_s"] / s["real_time_factor"]
-        n_steps = int(round((cyc.duration_s + 1.5) / a.dt))
-        bare = bare_loop_s(n_steps, a.dt)
+        bare_after = bare_loop_s(n_steps, a.dt)
+        bare = 0.5 * (bare_before + bare_after)
         pyloop = python_loop_s(n_steps, a.dt)
         print(f"{name}: {cyc.duration_s:.0f} s at dt = {a.dt * 1000:.1f} ms "
               f"({s['integrator']}, {s['solver']}), tyre {a.tyre} evaluated every "
@@ -93,7 +97,8 @@ def main():
         print(f"  REAL-TIME FACTOR      {s['real_time_factor']:.1f}  (target >= 50, "
               f"moonshot 100)")
         print(f"  OVERHEAD RATIO        {sim_wall / bare:.2f}  (full loop {sim_wall:.1f} s / bare "
-              f"C mj_step loop {bare:.1f} s; target <= 1.5)")
+              f"C mj_step loop {bare:.1f} s, mean of {bare_before:.1f} s before and "
+              f"{bare_after:.1f} s after the run; target <= 1.5)")
         print(f"  per step              full loop {sim_wall / n_steps * 1e6:.1f} us, "
               f"bare mj_step {bare / n_steps * 1e6:.1f} us, Python work "
               f"{(sim_wall - bare) / n_steps * 1e6:.1f} us")

@@ -227,6 +227,22 @@ void mjroll_tyre_phase2(const uint64_t* P, double* W, int mask, int record) {
     double* sp = W + L.sump;
     sp[0] += p_dr; sp[1] += p_rr; sp[2] += p_sx; sp[3] += p_sy; sp[4] += p_v; sp[5] += p_vd;
 }
+
+/* Energy sums of the simulation loop over one step: Q = {qfrc_constraint, qfrc_damper,
+   qvel} (nv each), spin = the dofs of the brakes. acc[0] += brake power, acc[1] += the
+   other constraint forces' power, acc[2] += the dampers' power. */
+void mjroll_dof_powers(const uint64_t* Q, const int64_t* spin, int64_t nspin, int64_t nv,
+                       double* acc) {
+    const double* qc = (const double*)Q[0];
+    const double* qd = (const double*)Q[1];
+    const double* qv = (const double*)Q[2];
+    double pb = 0.0, pc = 0.0, pd = 0.0;
+    for (int64_t k = 0; k < nspin; k++) pb += qc[spin[k]] * qv[spin[k]];
+    for (int64_t i = 0; i < nv; i++) { pc += qc[i] * qv[i]; pd += qd[i] * qv[i]; }
+    acc[0] += pb;
+    acc[1] += pc - pb;
+    acc[2] += pd;
+}
 """
 
 FLAGS = ["-O2", "-shared", "-fPIC", "-ffp-contract=off", "-fno-fast-math"]
@@ -281,7 +297,28 @@ def _build() -> ctypes.CDLL | None:
     L.mjroll_tyre_size.argtypes = [ctypes.c_int]
     L.mjroll_tyre_phase1.restype = None
     L.mjroll_tyre_phase2.restype = None
+    L.mjroll_dof_powers.restype = None
     return L
+
+
+class DofPowers:
+    """Per-step energy sums of the loop in C (see ``mjroll_dof_powers``): ``acc`` holds the
+    sums of the brake power, the other constraint forces' power and the dampers' power."""
+
+    def __init__(self, lib, data, spin_dofs):
+        import numpy as np
+
+        self._keep = (data.qfrc_constraint, data.qfrc_damper, data.qvel)
+        self._Q = np.array([a.ctypes.data for a in self._keep], dtype=np.uint64)
+        self._spin = np.array(spin_dofs, dtype=np.int64)
+        self.acc = np.zeros(3)
+        self._args = (ctypes.c_void_p(self._Q.ctypes.data),
+                      ctypes.c_void_p(self._spin.ctypes.data), ctypes.c_int64(len(spin_dofs)),
+                      ctypes.c_int64(data.qvel.shape[0]), ctypes.c_void_p(self.acc.ctypes.data))
+        self._fn = lib.mjroll_dof_powers
+
+    def __call__(self) -> None:
+        self._fn(*self._args)
 
 
 def library() -> ctypes.CDLL | None:

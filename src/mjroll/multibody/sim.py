@@ -331,6 +331,11 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         if n_w == 4:
             k0, k1, k2, k3 = spin_dof
         drag_on = cd > 0.0
+        dof_powers = None
+        if tyres.compiled:
+            from mjroll.multibody._ctyre import DofPowers
+
+            dof_powers = DofPowers(tyres._c, data, spin_dof)
         tyres.sum_p[:] = [0.0] * len(tyres.sum_p)
         tyres.loss_sum_W[:] = [0.0] * n_w
         speeds = []
@@ -382,16 +387,19 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                 frame_sampler.sample(data, t)   # tyre forces of this step are in xfrc_applied
             # powers of the elements over this step (velocities at the step start); the tyre
             # set sums its own (tyres.sum_p, tyres.loss_sum_W)
-            if n_w == 4:
-                p_brake = (0.0 + c_item(k0) * v_item(k0) + c_item(k1) * v_item(k1)
-                           + c_item(k2) * v_item(k2) + c_item(k3) * v_item(k3))
+            if dof_powers is not None:
+                dof_powers()    # the same sums in C (mjroll.multibody._ctyre)
             else:
-                p_brake = 0.0
-                for k in spin_dof:
-                    p_brake += c_item(k) * v_item(k)
-            s_brake += p_brake
-            s_cons += cons_dot(qvel) - p_brake
-            s_damp += damp_dot(qvel)
+                if n_w == 4:
+                    p_brake = (0.0 + c_item(k0) * v_item(k0) + c_item(k1) * v_item(k1)
+                               + c_item(k2) * v_item(k2) + c_item(k3) * v_item(k3))
+                else:
+                    p_brake = 0.0
+                    for k in spin_dof:
+                        p_brake += c_item(k) * v_item(k)
+                s_brake += p_brake
+                s_cons += cons_dot(qvel) - p_brake
+                s_damp += damp_dot(qvel)
             if out:
                 out_left = out_every
                 gap = closure()
@@ -416,6 +424,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                     prog_left = prog_every
                     progress(step / n_steps)
         wall = _time.perf_counter() - wall0
+        if dof_powers is not None:
+            s_brake, s_cons, s_damp = (float(x) for x in dof_powers.acc)
         sp = tyres.sum_p
         w_drive = sp[0] * dt
         w_rr, w_sx, w_sy, w_v, w_vd = (-sp[k] * dt for k in range(1, 6))
