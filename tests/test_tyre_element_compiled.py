@@ -50,7 +50,8 @@ def test_compiled_element_gives_the_python_numbers(every):
 
 
 def test_compiled_run_matches_python_run():
-    """A whole (short) cycle through simulate_cycle: summary and energy terms unchanged."""
+    """A whole (short) cycle through simulate_cycle, the compiled run with the EBM lookup in
+    C as well: summary, energy terms and series unchanged."""
     trace = Trace([0.0, 1.0, 6.0, 9.0, 12.0], [0.0, 0.0, 10.0, 10.0, 0.0])
     out = {}
     for compiled in (False, True):
@@ -62,7 +63,8 @@ def test_compiled_run_matches_python_run():
                                  driver_params=DriverParams(mass_kg=tc.MASS,
                                                             wheel_radius_m=0.36,
                                                             wheel_inertia_kgm2=tc.WHEEL_IYY),
-                                 options=SimOptions(settle_s=0.5, tyre_eval_every=4))
+                                 options=SimOptions(settle_s=0.5, tyre_eval_every=4),
+                                 tyre_table=get_model("ebm").table() if compiled else None)
         finally:
             sim.TyreSet = orig
         out[compiled] = run
@@ -75,3 +77,60 @@ def test_compiled_run_matches_python_run():
         assert b.energy[k] == pytest.approx(v, rel=1e-9, abs=1e-9), k
     for k, v in a.series.items():
         np.testing.assert_allclose(b.series[k], v, rtol=1e-9, atol=1e-9, err_msg=k)
+
+
+def test_ebm_lookup_in_c_gives_the_fast_path_numbers():
+    """mjroll_ebm_eval repeats EBMTable.fast operation by operation: equal to the last bit,
+    over loads, speeds (through standstill), slip angles and cambers beyond the table."""
+    import ctypes
+
+    lib = _ctyre.library()
+    table = get_model("ebm").table()
+    fast = table.fast()
+    T = _ctyre.ebm_table_array(table)
+    rng = np.random.default_rng(7)
+    n = 4000
+    cols = (np.concatenate([rng.uniform(1.0, 17000.0, n // 2), rng.uniform(0.0, 6000.0, n // 2)]),
+            np.where(rng.random(n) < 0.2, rng.uniform(-0.5, 0.5, n), rng.uniform(-40, 40, n)),
+            np.where(rng.random(n) < 0.1, rng.uniform(-0.2, 0.2, n), rng.normal(0, 0.02, n)),
+            np.where(rng.random(n) < 0.1, rng.uniform(-0.3, 0.3, n), rng.normal(0, 0.03, n)))
+    inp, out = np.zeros(4), np.zeros(4)
+    args = [ctypes.c_void_p(x.ctypes.data) for x in (T, inp, out)]
+    worst = 0.0
+    for k in range(n):
+        q = tuple(float(c[k]) for c in cols)
+        inp[:] = q
+        lib.mjroll_ebm_eval(*args)
+        ref = fast(*q)
+        assert tuple(out.tolist()) == ref, q
+        worst = max(worst, abs(ref[1]))
+    assert worst > 1000.0          # the probe reached real lateral forces
+
+
+def test_table_of_another_tyre_is_not_used():
+    """The element takes the EBM table only if it reproduces the given fast path."""
+    m, d = tc.build()
+    chassis, wheels = find_vehicle_parts(m)
+    mujoco.mj_forward(m, d)
+    ebm = get_model("ebm")
+    ok = TyreSet(m, d, wheels, chassis, ebm.fast(), eval_every=4, tyre_table=ebm.table())
+    assert ok.tyre_in_c
+    other = get_model("constant").fast()
+    ts = TyreSet(m, d, wheels, chassis, other, eval_every=4, tyre_table=ebm.table())
+    assert not ts.tyre_in_c
+
+
+def test_tyre_model_errors_still_raised_with_the_table_in_c():
+    """A NaN reaching the tyre model raises its input error, as on the Python path."""
+    from mjroll.errors import InputError
+
+    m, d = tc.build()
+    chassis, wheels = find_vehicle_parts(m)
+    mujoco.mj_forward(m, d)
+    ebm = get_model("ebm")
+    ts = TyreSet(m, d, wheels, chassis, ebm.fast(), eval_every=4, tyre_table=ebm.table())
+    mujoco.mj_step1(m, d)
+    ts.apply(m.opt.timestep)
+    d.cvel[wheels[3][1]][3] = float("nan")    # wheel 3 is due at the second step
+    with pytest.raises((InputError, ValueError)):
+        ts.apply(m.opt.timestep)

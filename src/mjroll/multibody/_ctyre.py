@@ -130,6 +130,115 @@ void mjroll_tyre_phase1(const uint64_t* P, double* W, double dt) {
     }
 }
 
+/* The EBM table lookup of mjroll.tyre.fast.EBMTable.fast, the same operations in the same
+   order. T: header (see EBMKernel in _ctyre.py), then fz nodes, 1/dfz, alpha nodes,
+   1/dalpha, 1/dalpha^2, lat (nfz na ng 9), vert (nfz nh 4). Inputs finite, fz > 0. */
+static void ebm_eval(const double* T, double fz, double speed, double slip, double camber,
+                     double* out) {
+    const int nfz = (int)T[0], na = (int)T[1], ng = (int)T[2], nh = (int)T[3];
+    const double fz_max = T[4], inv_fzmax = T[5], f_last = T[6], a_max = T[7];
+    const double inv_a = T[8], a_last = T[9], inv_g = T[10], g0 = T[11], inv_ramp = T[12];
+    const double g_last = T[13], h_last = T[14];
+    const double* fn = T + 16;
+    const double* inv_dfz = fn + nfz;
+    const double* an = inv_dfz + (nfz - 1);
+    const double* inv_da = an + na;
+    const double* inv_da2 = inv_da + (na - 1);
+    const double* lat = inv_da2 + (na - 1);
+    const double* vert = lat + (int64_t)nfz * na * ng * 9;
+    const int sa = ng, sf = na * ng;
+    double sp = speed >= 0.0 ? speed : -speed;
+    double sgn, aa, gg;
+    if (slip < 0.0) { sgn = -1.0; aa = -slip; gg = -camber; }
+    else { sgn = 1.0; aa = slip; gg = camber; }
+    int i = fz < fz_max ? (int)(sqrt(fz * inv_fzmax) * f_last) : nfz - 2;
+    if (i > nfz - 2) i = nfz - 2;
+    double tf = (fz - fn[i]) * inv_dfz[i];
+    double cos_a = cos(aa);
+    if (aa > a_max) aa = a_max;
+    int j = (int)(sqrt(aa * inv_a) * a_last);
+    if (j > na - 2) j = na - 2;
+    double anj = an[j];
+    double ta = (aa - anj) * inv_da[j];
+    double ta2 = (aa * aa - anj * anj) * inv_da2[j];
+    double u = (gg - g0) * inv_g;
+    if (u < 0.0) u = 0.0; else if (u > g_last) u = g_last;
+    int k = (int)u;
+    if (k > ng - 2) k = ng - 2;
+    double tg = u - k;
+    int n = i * sf + j * sa + k;
+    const double *c000 = lat + 9 * n, *c001 = lat + 9 * (n + 1);
+    const double *c010 = lat + 9 * (n + sa), *c011 = lat + 9 * (n + sa + 1);
+    const double *c100 = lat + 9 * (n + sf), *c101 = lat + 9 * (n + sf + 1);
+    const double *c110 = lat + 9 * (n + sf + sa), *c111 = lat + 9 * (n + sf + sa + 1);
+    double uf = 1.0 - tf, ua_ = 1.0 - ta, ug = 1.0 - tg;
+    double w00 = uf * ua_, w01 = uf * ta, w10 = tf * ua_, w11 = tf * ta;
+    double w000 = w00 * ug, w001 = w00 * tg, w010 = w01 * ug, w011 = w01 * tg;
+    double w100 = w10 * ug, w101 = w10 * tg, w110 = w11 * ug, w111 = w11 * tg;
+#define SUM8(q) (w000 * c000[q] + w001 * c001[q] + w010 * c010[q] + w011 * c011[q] \
+                 + w100 * c100[q] + w101 * c101[q] + w110 * c110[q] + w111 * c111[q])
+    double f0 = SUM8(0), f1 = SUM8(1), m0 = SUM8(2), m1 = SUM8(3);
+    double s = tanh(sp * inv_ramp), r = 0.0;
+    if (s < 1.0) {
+        r = 1.0 - s;
+        f0 += r * SUM8(6);
+        m0 += r * SUM8(7);
+    }
+    w00 = uf * (1.0 - ta2); w01 = uf * ta2; w10 = tf * (1.0 - ta2); w11 = tf * ta2;
+    w000 = w00 * ug; w001 = w00 * tg; w010 = w01 * ug; w011 = w01 * tg;
+    w100 = w10 * ug; w101 = w10 * tg; w110 = w11 * ug; w111 = w11 * tg;
+    double d0 = SUM8(4), d1 = SUM8(5);
+    if (s < 1.0) d0 += r * SUM8(8);
+#undef SUM8
+    u = (gg >= 0.0 ? gg : -gg) * inv_g;
+    if (u > h_last) u = h_last;
+    int kh = (int)u;
+    if (kh > nh - 2) kh = nh - 2;
+    double th = u - kh;
+    int nv = i * nh + kh;
+    const double *e00 = vert + 4 * nv, *e01 = vert + 4 * (nv + 1);
+    const double *e10 = vert + 4 * (nv + nh), *e11 = vert + 4 * (nv + nh + 1);
+    double v00 = uf * (1.0 - th), v01 = uf * th, v10 = tf * (1.0 - th), v11 = tf * th;
+    double frr, loss;
+    if (sp > 0.0) {
+        double vx = sp * cos_a;
+        frr = (s * (v00 * e00[0] + v01 * e01[0] + v10 * e10[0] + v11 * e11[0])
+               + vx * (v00 * e00[1] + v01 * e01[1] + v10 * e10[1] + v11 * e11[1]
+                       + vx * (v00 * e00[2] + v01 * e01[2] + v10 * e10[2] + v11 * e11[2])));
+        if (frr < 0.0) frr = 0.0;
+        loss = frr * vx + sp * (d0 + d1 * sp);
+        if (loss < 0.0) loss = 0.0;
+    } else {
+        frr = loss = 0.0;
+    }
+    out[0] = frr; out[1] = sgn * (f0 + f1 * sp); out[2] = sgn * (m0 + m1 * sp); out[3] = loss;
+}
+
+void mjroll_ebm_eval(const double* T, const double* in, double* out) {
+    ebm_eval(T, in[0], in[1], in[2], in[3], out);
+}
+
+/* The tyre model in C for the wheels of cmask (T an EBM table): the outputs go to tout and
+   the wheels join mask. A wheel whose inputs are not finite is left to Python (which
+   raises the tyre model's error); fz <= 0 gives zeros, as the Python fast path. */
+int mjroll_tyre_ctyre(const double* T, double* W, int cmask) {
+    const int n = (int)W[15];
+    const lay_t L = layout(n);
+    int done = 0;
+    for (int i = 0; i < n; i++) {
+        if (!(cmask & (1 << i))) continue;
+        const double* tin = W + L.tin + 5 * i;
+        if (tin[4] == 0.0) continue;   /* airborne: not evaluated */
+        double* to = W + L.tout + 4 * i;
+        if (!(isfinite(tin[0]) && isfinite(tin[1]) && isfinite(tin[2]) && isfinite(tin[3])))
+            continue;
+        if (!(tin[0] > 0.0)) { to[0] = to[1] = to[2] = to[3] = 0.0; }
+        else ebm_eval(T, tin[0], tin[1], tin[2], tin[3], to);
+        done |= 1 << i;
+    }
+    return done;
+}
+
 /* mask: bit i set = the tyre outputs of wheel i are in tout (evaluated now) */
 void mjroll_tyre_phase2(const uint64_t* P, double* W, int mask, int record) {
     const int n = (int)W[15];
@@ -298,7 +407,30 @@ def _build() -> ctypes.CDLL | None:
     L.mjroll_tyre_phase1.restype = None
     L.mjroll_tyre_phase2.restype = None
     L.mjroll_dof_powers.restype = None
+    L.mjroll_ebm_eval.restype = None
+    L.mjroll_tyre_ctyre.restype = ctypes.c_int
     return L
+
+
+def ebm_table_array(table):
+    """The work table of ``mjroll_ebm_eval`` for an :class:`mjroll.tyre.fast.EBMTable`
+    (the constants of its ``fast`` closure, then its node and table arrays)."""
+    import numpy as np
+
+    grid = table.grid
+    nfz, na, ng = table.lat.shape[:3]
+    nh = table.vert.shape[1]
+    fn = [float(x) for x in table.fz_nodes]
+    an = [float(x) for x in table.alpha_nodes]
+    head = [nfz, na, ng, nh, grid.fz_max_N, 1.0 / grid.fz_max_N, nfz - 1.0,
+            grid.alpha_max_rad, 1.0 / grid.alpha_max_rad, na - 1.0, 1.0 / grid.gamma_step_rad,
+            float(table.gamma_nodes[0]), 1.0 / table.v_ramp_mps, ng - 1.0, nh - 1.0, 0.0]
+    parts = [head, fn, [1.0 / (fn[q + 1] - fn[q]) for q in range(nfz - 1)], an,
+             [1.0 / (an[q + 1] - an[q]) for q in range(na - 1)],
+             [1.0 / (an[q + 1] ** 2 - an[q] ** 2) for q in range(na - 1)]]
+    return np.concatenate([np.asarray(p, dtype=float) for p in parts]
+                          + [np.ascontiguousarray(table.lat, dtype=float).ravel(),
+                             np.ascontiguousarray(table.vert, dtype=float).ravel()])
 
 
 class DofPowers:

@@ -196,9 +196,11 @@ class _ClosureGap:
 def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams,
                    tyre_params: TyreElementParams | None = None,
                    options: SimOptions | None = None, progress=None,
-                   frame_sampler=None) -> MultibodyRun:
+                   frame_sampler=None, tyre_table=None) -> MultibodyRun:
     """Drive ``model`` through ``cycle`` (anything with ``time_s``/``speed_mps``, or a
-    :class:`mjroll.driver.Trace`) with the tyre fast path ``tyre_fast`` at every wheel.
+    :class:`mjroll.driver.Trace`) with the tyre fast path ``tyre_fast`` at every wheel
+    (``tyre_table``: the :class:`mjroll.tyre.fast.EBMTable` behind it, if it is one, for
+    the compiled element's own lookup).
 
     ``data`` must hold the initial (design) state; ``mj_forward`` is called here. The car
     first stands braked for ``settle_s`` (it sinks onto its tyres and springs), then the
@@ -224,7 +226,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     mujoco.mj_forward(model, data)
     road = _road_height(model) if opt.road_z_m is None else float(opt.road_z_m)
     tyres = TyreSet(model, data, wheels, chassis, tyre_fast, tyre_params, road_z_m=road,
-                    eval_every=opt.tyre_eval_every)
+                    eval_every=opt.tyre_eval_every, tyre_table=tyre_table)
     driver = Driver(trace, driver_params)
     drive_share = driver_params.drive_shares()
     brake_share = driver_params.brake_shares()
@@ -622,8 +624,12 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     sampler = options.get("frame_sampler")
     if sampler is not None:
         sampler.bind(model, wheel_radius_m=r0)
+    # an EBM tyre's table also goes to the compiled element, which then does the lookup in
+    # C (only if it gives the same numbers as tyre.fast(), checked there)
+    table = tyre.table() if callable(getattr(tyre, "table", None)) else None
     run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
-                         options=so, progress=options.get("progress"), frame_sampler=sampler)
+                         options=so, progress=options.get("progress"), frame_sampler=sampler,
+                         tyre_table=table)
     s = run.series
     t = s["time_s"]
     v = s["speed_mps"]

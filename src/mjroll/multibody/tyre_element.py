@@ -114,7 +114,7 @@ class TyreSet:
 
     def __init__(self, model, data, wheels, chassis_body_id, fast, params=None,
                  road_z_m: float = 0.0, eval_every: int = 1, mirror: bool = True,
-                 compiled: bool | None = None):
+                 compiled: bool | None = None, tyre_table=None):
         self.params = params or TyreElementParams()
         self.fast = fast
         # Multi-rate option: the tyre model (fast path) is evaluated for each wheel every
@@ -197,6 +197,8 @@ class TyreSet:
                 self._c = lib
                 self._setup_compiled(lib, data)
                 self.apply = self._apply_compiled
+                if tyre_table is not None:
+                    self._attach_table(lib, tyre_table)
 
     # -- stored energy of the element (for the energy audit) -------------------------------
     def stored_energy_J(self) -> float:
@@ -501,6 +503,7 @@ class TyreSet:
         self._Wc = (ctypes.c_double * W.size).from_address(W.ctypes.data)   # scalar access
         self._c_double = ctypes.c_double
         self._dt_c = (None, None)
+        self._Tp = None   # the EBM table in C, see _attach_table
         self._phase1 = lib.mjroll_tyre_phase1
         self._phase2 = lib.mjroll_tyre_phase2
         self._tin = W[lay["tin"]:lay["tin"] + 5 * n]
@@ -513,6 +516,36 @@ class TyreSet:
         self._pw = W[lay["pw"]:lay["pw"] + 6]
         # keep data alive as long as the pointers are used
         self._data_ref = data
+
+    def _attach_table(self, lib, table) -> None:
+        """The tyre model in C too when ``fast`` is the fast path of the EBM table ``table``
+        (:class:`mjroll.tyre.fast.EBMTable`): ``mjroll_ebm_eval`` repeats its lookup
+        operation by operation. Used only if it returns the same numbers as ``fast`` on a
+        spread of inputs (so a table that is not ``fast``'s is never used)."""
+        import ctypes
+        import itertools
+
+        import numpy as np
+
+        from mjroll.multibody import _ctyre
+
+        T = _ctyre.ebm_table_array(table)
+        inp, out = np.zeros(4), np.zeros(4)
+        args = [ctypes.c_void_p(x.ctypes.data) for x in (T, inp, out)]
+        for probe in itertools.product((30.0, 4321.0, 9000.5, 20000.0), (0.0, 0.05, 3.0, -27.0),
+                                       (0.0, 0.003, -0.021, 0.2), (0.0, -0.011, 0.04, 0.3)):
+            inp[:] = probe
+            lib.mjroll_ebm_eval(*args)
+            if tuple(out.tolist()) != tuple(float(x) for x in self.fast(*probe)):
+                return
+        self._T = T
+        self._Tp = args[0]
+        self._ctyre_fn = lib.mjroll_tyre_ctyre
+
+    @property
+    def tyre_in_c(self) -> bool:
+        """True when the tyre model is evaluated in C as well (EBM table)."""
+        return self._c is not None and getattr(self, "_T", None) is not None
 
     @property
     def compiled(self) -> bool:
@@ -567,6 +600,18 @@ class TyreSet:
                 o = o0 + 4 * i
                 Wc[o], Wc[o + 1], Wc[o + 2], Wc[o + 3] = r
                 mask |= 1 << i
+        elif self._Tp is not None:
+            cmask = 0
+            for i in range((-count) % every, n, every):
+                cmask |= 1 << i
+            mask = self._ctyre_fn(self._Tp, Wp, cmask)
+            if mask != cmask:
+                # airborne wheels are not evaluated; any other left over has inputs that
+                # are not finite: the Python fast path raises the tyre model's error
+                for i in range(n):
+                    if cmask & (1 << i) and not mask & (1 << i) and Wc[t0 + 5 * i + 4]:
+                        k = t0 + 5 * i
+                        fast(Wc[k], Wc[k + 1], Wc[k + 2], Wc[k + 3])
         else:
             for i in range((-count) % every, n, every):
                 k = t0 + 5 * i
