@@ -233,7 +233,6 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
 
     spin_dof = tyres.spin_dof
     n_w = len(spin_dof)
-    qfrc_applied = data.qfrc_applied
     frictionloss = model.dof_frictionloss
     qvel = data.qvel
     chassis_qadr = None
@@ -490,10 +489,10 @@ def _health(data, t, v, v_ref, gap, opt, n_w, spin_qvel):
     qvel = data.qvel
     # one sum per array is finite exactly when every entry is (an overflow of the sum
     # needs entries near 1e308, an exploding state: the full test then names it)
-    if not math.isfinite(qvel.sum() + data.qpos.sum() + data.qacc.sum()):
-        if not (np.isfinite(qvel).all() and np.isfinite(data.qpos).all()
-                and np.isfinite(data.qacc).all()):
-            raise SimulationError("NaN or infinite state", time_s=t)
+    if (not math.isfinite(qvel.sum() + data.qpos.sum() + data.qacc.sum())
+            and not (np.isfinite(qvel).all() and np.isfinite(data.qpos).all()
+                     and np.isfinite(data.qacc).all())):
+        raise SimulationError("NaN or infinite state", time_s=t)
     if data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number > 0:
         raise SimulationError("MuJoCo reports an unstable (bad) acceleration", time_s=t)
     if abs(v - v_ref) > opt.max_speed_error_mps:
