@@ -6,7 +6,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from mjroll.cycles import Cycle, load_cycle
+from mjroll.cycles import load_cycle
 from mjroll.halfcar import (axle_loads_N, discretise, expm, natural_frequencies_hz,
                             simulate_states, state_space, static_deflection, trapezoid)
 from mjroll.vehicle import GRAVITY_MPS2, default_vehicle
@@ -97,7 +97,10 @@ def test_discretisation_matches_fine_rk4():
     for i in range(int(round(cyc.duration_s / h))):
         tm = i * h
         a = float(cyc.accel_at(tm + 0.5 * h))  # piecewise constant, h divides 1 s
-        f = lambda s: A @ s + b * a  # noqa: E731
+
+        def f(s, a=a):
+            return A @ s + b * a
+
         k1 = f(y)
         k2 = f(y + 0.5 * h * k1)
         k3 = f(y + 0.5 * h * k2)

@@ -199,7 +199,6 @@ def test_mirror_reuse_changes_nothing_but_the_call_count():
     evaluation (F_y, M_z negated); the run is the same to round-off."""
     import mjroll.multibody.tyre_element as te
 
-    trace = Trace([0.0, 1.0, 6.0, 9.0, 12.0], [0.0, 0.0, 10.0, 10.0, 0.0])
     out = {}
     for mirror in (False, True):
         m, d = tc.build(toe_deg=0.3, camber_deg=-0.5)

@@ -46,12 +46,12 @@ import numpy as np
 import pandas as pd
 
 from mjroll import __version__
+from mjroll.errors import InputError, MjrollError
+from mjroll.output import write_csv, write_json, write_parquet
 from mjroll.resources import code_fingerprint
 
 # What made a result: the version and a fingerprint of the code and data that ran.
 BUILD = f"{__version__}+code.{code_fingerprint()[:16]}"
-from mjroll.errors import InputError, MjrollError
-from mjroll.output import write_csv, write_json, write_parquet
 
 WHEELS = ("FL", "FR", "RL", "RR")
 RECORD_NAME = "run.json"

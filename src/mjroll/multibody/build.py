@@ -31,7 +31,6 @@ Layout of the model (why it is built this way):
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
 import numpy as np

@@ -31,7 +31,6 @@ from mjroll.multibody import hardpoints as hp
 from mjroll.multibody.contact import flat_road_contact
 from mjroll.multibody.model import (
     Alignment,
-    ModelInfo,
     load_model,
     measure_toe_camber,
 )
