@@ -35,8 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from mjroll.errors import InputError
-from mjroll.tyre.base import TyreResult, check_inputs, rrc_from
+from mjroll.tyre.base import TyreResult, check_floats, check_inputs, rrc_from
 
 DEG = math.pi / 180.0
 _CACHE: dict = {}
@@ -216,12 +215,11 @@ class EBMTable:
         def fast_ebm(fz_N, speed_mps, slip_angle_rad=0.0, camber_rad=0.0):
             if not (fz_N > 0.0):
                 if fz_N != fz_N:
-                    raise InputError("not a finite number (NaN)", source="fz_N")
+                    check_floats(fz_N, speed_mps, slip_angle_rad, camber_rad)  # raises
                 return 0.0, 0.0, 0.0, 0.0
             if not (isfinite(speed_mps) and isfinite(slip_angle_rad) and isfinite(camber_rad)
                     and isfinite(fz_N)):
-                raise InputError(f"tyre input not finite: fz_N={fz_N}, speed_mps={speed_mps},"
-                                 f" slip_angle_rad={slip_angle_rad}, camber_rad={camber_rad}")
+                check_floats(fz_N, speed_mps, slip_angle_rad, camber_rad)  # raises
             sp = speed_mps if speed_mps >= 0.0 else -speed_mps
             if slip_angle_rad < 0.0:
                 sgn, aa, gg = -1.0, -slip_angle_rad, -camber_rad

@@ -35,7 +35,7 @@ import os
 import numpy as np
 
 from mjroll.errors import InputError
-from mjroll.tyre.base import TyreModel, TyreResult, check_inputs, rrc_from
+from mjroll.tyre.base import TyreModel, TyreResult, check_floats, check_inputs, rrc_from
 from mjroll.tyre.tir import TirFile, read_tir
 
 EPS = 1e-9
@@ -284,11 +284,11 @@ class MF61Model(TyreModel):
         def fast_mf61(fz_N, speed_mps, slip_angle_rad=0.0, camber_rad=0.0):
             if not (fz_N > 0.0):
                 if fz_N != fz_N:
-                    raise InputError("not a finite number (NaN)", source="fz_N")
+                    check_floats(fz_N, speed_mps, slip_angle_rad, camber_rad)  # raises
                 return 0.0, 0.0, 0.0, 0.0
             if not (isfinite(speed_mps) and isfinite(slip_angle_rad) and isfinite(camber_rad)
                     and isfinite(fz_N)):
-                raise InputError("tyre input not finite", source="mf61.fast")
+                check_floats(fz_N, speed_mps, slip_angle_rad, camber_rad)  # raises
             sp = speed_mps if speed_mps >= 0.0 else -speed_mps
             vr = sp * inv_v0
             if mf6:
