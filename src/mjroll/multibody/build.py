@@ -213,6 +213,22 @@ def _wheel(corner: str, p: dict, q: dict, ind: str) -> str:
     )
 
 
+def _arm(corner: str, arm: str, p: dict, q: dict, i1: str, i2: str) -> str:
+    """The opening of a control-arm body (``lca``/``uca``): hinge through its two chassis
+    pivots ``<ARM>_F``-``<ARM>_B``, its hardpoint sites, and two rods to the ball joint
+    ``<ARM>_U``. The caller closes the body (the rear lower arm carries the upright)."""
+    A = arm.upper()
+    f, b, u = p[f"{A}_F"], p[f"{A}_B"], p[f"{A}_U"]
+    s = f'{i1}<body name="{arm}_{corner}">\n'
+    s += _inertial(q[arm], i2)
+    s += (f'{i2}<joint name="{arm}_pivot_{corner}" type="hinge" pos="{_f(f)}" '
+          f'axis="{_f(_unit(f - b))}" range="{-ARM_RANGE_RAD} {ARM_RANGE_RAD}"/>\n')
+    s += _sites(corner, arm, i2)
+    s += (f'{i2}<geom class="arm" fromto="{_f(f)} {_f(u)}"/>\n'
+          f'{i2}<geom class="arm" fromto="{_f(b)} {_f(u)}"/>\n')
+    return s
+
+
 def _front_corner(corner: str) -> str:
     p = hp.corner_hardpoints(corner)
     q = {x["body"].split("_")[0]: x for x in parts(corner)}
@@ -221,12 +237,7 @@ def _front_corner(corner: str) -> str:
     ext = -up  # the strut slide axis: positive = extension (wheel drops)
     i1, i2, i3 = "      ", "        ", "          "
     s = f"{i1}<!-- {c}: McPherson strut -->\n"
-    s += f'{i1}<body name="lca_{c}">\n'
-    s += _inertial(q["lca"], i2)
-    s += (f'{i2}<joint name="lca_pivot_{c}" type="hinge" pos="{_f(p["LCA_F"])}" '
-          f'axis="{_f(_unit(p["LCA_F"] - p["LCA_B"]))}" range="{-ARM_RANGE_RAD} {ARM_RANGE_RAD}"/>\n')
-    s += (f'{i2}<geom class="arm" fromto="{_f(p["LCA_F"])} {_f(p["LCA_U"])}"/>\n'
-          f'{i2}<geom class="arm" fromto="{_f(p["LCA_B"])} {_f(p["LCA_U"])}"/>\n')
+    s += _arm(c, "lca", p, q, i1, i2)
     s += f"{i1}</body>\n"
     s += f'{i1}<body name="strut_{c}">\n'
     s += _inertial(q["strut"], i2)
@@ -255,12 +266,7 @@ def _rear_corner(corner: str) -> str:
     c = corner
     i1, i2, i3 = "      ", "        ", "          "
     s = f"{i1}<!-- {c}: double wishbone -->\n"
-    s += f'{i1}<body name="uca_{c}">\n'
-    s += _inertial(q["uca"], i2)
-    s += (f'{i2}<joint name="uca_pivot_{c}" type="hinge" pos="{_f(p["UCA_F"])}" '
-          f'axis="{_f(_unit(p["UCA_F"] - p["UCA_B"]))}" range="{-ARM_RANGE_RAD} {ARM_RANGE_RAD}"/>\n')
-    s += (f'{i2}<geom class="arm" fromto="{_f(p["UCA_F"])} {_f(p["UCA_U"])}"/>\n'
-          f'{i2}<geom class="arm" fromto="{_f(p["UCA_B"])} {_f(p["UCA_U"])}"/>\n')
+    s += _arm(c, "uca", p, q, i1, i2)
     s += f"{i1}</body>\n"
     s += f'{i1}<body name="tierod_{c}">\n'
     s += _inertial(q["tierod"], i2)
@@ -268,13 +274,7 @@ def _rear_corner(corner: str) -> str:
           f'range="0 {BALL_RANGE_RAD}" damping="0.01"/>\n')
     s += f'{i2}<geom class="link" fromto="{_f(p["TIEROD_C"])} {_f(p["TIEROD_U"])}"/>\n'
     s += f"{i1}</body>\n"
-    s += f'{i1}<body name="lca_{c}">\n'
-    s += _inertial(q["lca"], i2)
-    s += (f'{i2}<joint name="lca_pivot_{c}" type="hinge" pos="{_f(p["LCA_F"])}" '
-          f'axis="{_f(_unit(p["LCA_F"] - p["LCA_B"]))}" range="{-ARM_RANGE_RAD} {ARM_RANGE_RAD}"/>\n')
-    s += _sites(c, "lca", i2)
-    s += (f'{i2}<geom class="arm" fromto="{_f(p["LCA_F"])} {_f(p["LCA_U"])}"/>\n'
-          f'{i2}<geom class="arm" fromto="{_f(p["LCA_B"])} {_f(p["LCA_U"])}"/>\n')
+    s += _arm(c, "lca", p, q, i1, i2)
     s += f'{i2}<body name="upright_{c}">\n'
     s += _inertial(q["upright"], i3)
     s += (f'{i3}<joint name="lca_ball_{c}" type="ball" pos="{_f(p["LCA_U"])}" '

@@ -100,8 +100,13 @@ class TravelSolver:
 
     def wheel_forces(self) -> dict[str, float]:
         """Vertical tyre force [N] per corner holding the current pose in static balance."""
+        self.data.qvel[:] = 0.0
+        return self._balance_contact_forces(check=True)
+
+    def _balance_contact_forces(self, check: bool = False) -> dict[str, float]:
+        """Vertical contact force per corner that, with the loop-closure forces, balances
+        the bias and passive forces of the current state (``data.qvel`` as set)."""
         m, d, info = self.model, self.data, self.info
-        d.qvel[:] = 0.0
         mujoco.mj_forward(m, d)
         jeq, _ = _equality_rows(m, d)
         cols = [jeq.T]
@@ -113,9 +118,10 @@ class TravelSolver:
         a = np.hstack(cols)
         b = d.qfrc_bias - d.qfrc_passive
         x, *_ = np.linalg.lstsq(a, b, rcond=None)
-        resid = float(np.max(np.abs(a @ x - b)))
-        if resid > 1e-6 * max(1.0, float(np.max(np.abs(b)))):
-            raise RuntimeError(f"static balance not solvable (residual {resid:.3g} N)")
+        if check:
+            resid = float(np.max(np.abs(a @ x - b)))
+            if resid > 1e-6 * max(1.0, float(np.max(np.abs(b)))):
+                raise RuntimeError(f"static balance not solvable (residual {resid:.3g} N)")
         return {c: float(x[jeq.shape[0] + i]) for i, c in enumerate(hp.CORNERS)}
 
     def wheel_damping(self, speed_mps: float = 0.01) -> dict[str, float]:
@@ -135,18 +141,10 @@ class TravelSolver:
         qvel = np.linalg.lstsq(jac, rhs, rcond=None)[0]
         try:
             d.qvel[:] = qvel
-            mujoco.mj_forward(m, d)
-            cols = [jeq.T]
-            for c in hp.CORNERS:
-                g = self.contact(c)
-                mujoco.mj_jac(m, d, self._jac, None, np.array([g.px, g.py, g.pz]),
-                              info.wheel_body[c])
-                cols.append(self._jac[2][:, None].copy())
-            x = np.linalg.lstsq(np.hstack(cols), d.qfrc_bias - d.qfrc_passive, rcond=None)[0]
+            f1 = self._balance_contact_forces()
         finally:
             d.qvel[:] = 0.0
-        return {c: (float(x[jeq.shape[0] + i]) - f0[c]) / speed_mps
-                for i, c in enumerate(hp.CORNERS)}
+        return {c: (f1[c] - f0[c]) / speed_mps for c in hp.CORNERS}
 
     def corner_state(self, corner: str) -> dict[str, float]:
         d, info = self.data, self.info
