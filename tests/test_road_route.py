@@ -99,6 +99,27 @@ def test_lookup_normal_is_the_surface_gradient():
     assert worst < 5e-4   # the point follower's slope is the central difference of the grid
 
 
+def test_lookup_height_gradient_is_the_derivative_of_its_height():
+    """road_query's (gx, gy) against central differences of its own height on a banked,
+    sloped curve with class C roughness seen through the tandem cam (whose slope, which
+    tilts the normal, is not the derivative of its height); off the stations' boundaries
+    the height is bilinear, so the difference is round-off and the tiny circle error."""
+    srf = iso8608_profiles("C", 640.0, seed=3, s0_m=-20.0)
+    lk = RoadLookup(_test_route(srf), contact_length_m=0.2)
+    h = 1e-4
+    worst = tilt = 0.0
+    for sv in (30.013, 120.021, 260.037, 430.041):
+        for lv in (-0.5, 0.1, 0.6):
+            x, y, _ = lk.route.position_at(sv, lv)
+            r = road_query(lk.G, lk.E, x, y, sv)
+            gx = (lk.query(x + h, y, sv)[0] - lk.query(x - h, y, sv)[0]) / (2 * h)
+            gy = (lk.query(x, y + h, sv)[0] - lk.query(x, y - h, sv)[0]) / (2 * h)
+            worst = max(worst, abs(r[6] - gx), abs(r[7] - gy))
+            tilt = max(tilt, abs(-r[1] / r[3] - r[6]))   # the normal's own slope differs
+    assert worst < 2e-5
+    assert tilt > 1e-3
+
+
 def test_lookup_height_on_a_rough_road_is_bilinear():
     srf = iso8608_profiles("C", 640.0, seed=2, s0_m=-20.0)
     r = _test_route(srf)
@@ -155,7 +176,7 @@ def test_lookup_compiles_with_numba_and_agrees():
     q = numba.njit(road_query)
     for sv, lv in ((10.0, 0.3), (222.22, -0.8), (610.0, 0.1)):
         x, y, _ = lk.route.position_at(sv, lv)
-        assert q(G, E, x, y, sv) == pytest.approx(lk.query(x, y, sv), abs=1e-12)
+        assert q(G, E, x, y, sv) == pytest.approx(road_query(lk.G, lk.E, x, y, sv), abs=1e-12)
 
 
 # --- speed --------------------------------------------------------------------------------

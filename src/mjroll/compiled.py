@@ -38,7 +38,7 @@ from pathlib import Path
 import numpy as np
 
 #: Modules (relative to the package) that hold kernels; their sources key the disk cache.
-KERNEL_SOURCES = ("compiled.py", "driver.py", "tyre/fast_kernel.py",
+KERNEL_SOURCES = ("compiled.py", "driver.py", "tyre/fast_kernel.py", "road/lookup.py",
                   "multibody/tyre_element.py", "multibody/stepper.py")
 
 _PACKAGE_DIR = Path(__file__).resolve().parent

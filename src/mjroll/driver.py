@@ -5,13 +5,15 @@ torque at the driven wheels and brake torque at all wheels.
 
 Total longitudinal force demand (all quantities SI)::
 
-    F = m_eff * a_ref + F_roll + c_drag * v_ref^2                 (feedforward, road load)
+    F = m_eff * a_ref + F_roll + c_drag * v_ref^2 + F_grade       (feedforward, road load)
         + k_p * (v_ref - v) + k_i * integral(v_ref - v) dt         (PI feedback)
     T = F * R                                                      (total wheel torque)
 
 with ``m_eff = m + I_wheels / R^2`` the translational mass plus the wheels' spin inertia
 reduced to the ground, ``F_roll = rrc * m * g`` an estimate of the rolling resistance and
-``c_drag = rho * cd * A / 2`` (zero when drag is off). ``a_ref = (v_ref(t + 2 t_p) -
+``c_drag = rho * cd * A / 2`` (zero when drag is off), ``F_grade = m g sin(gamma)`` the
+weight's share along a road's grade ``gamma`` at the car (set by the multibody loop from the
+route under the car, ``f_extra``; zero on the flat). ``a_ref = (v_ref(t + 2 t_p) -
 v_ref(t)) / (2 t_p)`` is the trace's mean slope over a short preview window: a step in the
 trace's acceleration (they happen at every 1 Hz sample) becomes a ramp centred ``t_p``
 ahead, which makes up for the lag of the driveline and tyre (relaxation length). ``T > 0`` goes to the
@@ -203,6 +205,8 @@ class DriverArrays(NamedTuple):
     integral: FVec       # (1,) integrator state, N
     last_target: FVec    # (1,) target speed of the last command, m/s
     holding: IVec        # (1,) 1 while the driver holds the car at a standstill
+    mg: float            # the car's weight, N (the grade's feedforward)
+    f_extra: FVec        # (1,) a feedforward force of the road the loop sets (the grade), N
 
 
 @kernel
@@ -273,7 +277,7 @@ def driver_command(D, t_s, v_mps, dt_s):
         a_ff = (ahead - v_ref) / (2.0 * D.preview)
     else:
         a_ff = a_trace
-    f = D.m_eff * a_ff + D.f_roll + D.cd * v_ref * v_ref + D.kp * err
+    f = D.m_eff * a_ff + D.f_roll + D.cd * v_ref * v_ref + D.kp * err + D.f_extra[0]
     integ = D.integral[0] + D.ki * err * dt_s
     if integ > D.int_max:
         integ = D.int_max
@@ -299,7 +303,7 @@ def driver_from_binding(b):
         R=_c.f64s(b, 8), kp=_c.f64s(b, 9), ki=_c.f64s(b, 10), preview=_c.f64s(b, 11),
         hold_brake=_c.f64s(b, 12), max_drive=_c.f64s(b, 13), max_brake=_c.f64s(b, 14),
         int_max=_c.f64s(b, 15), integral=_c.f64v(b, 16), last_target=_c.f64v(b, 17),
-        holding=_c.i64v(b, 18))
+        holding=_c.i64v(b, 18), mg=_c.f64s(b, 19), f_extra=_c.f64v(b, 20))
 
 
 if not _c.INTERPRETED:
@@ -336,7 +340,8 @@ class Driver:
             max_drive=float(p.max_drive_Nm), max_brake=float(p.max_brake_Nm),
             # anti-windup: the integrator never asks for more than this force
             int_max=0.3 * p.mass_kg * G_MPS2,
-            integral=np.zeros(1), last_target=np.zeros(1), holding=np.zeros(1, dtype=np.int64))
+            integral=np.zeros(1), last_target=np.zeros(1), holding=np.zeros(1, dtype=np.int64),
+            mg=p.mass_kg * G_MPS2, f_extra=np.zeros(1))
         if _c.INTERPRETED:
             self._views = _c.as_views(self.arrays)
         else:
@@ -429,6 +434,10 @@ class LateralController:
         self._x0, self._y0 = float(x0_m), float(y0_m)
         self._cx, self._cy = math.cos(heading_rad), math.sin(heading_rad)
 
+    def start(self, x_m: float, y_m: float, heading_rad: float) -> None:
+        """The line to keep: through the car's pose when the cycle starts."""
+        self.set_line(x_m, y_m, heading_rad)
+
     def command(self, x_m: float, y_m: float, hx: float, hy: float, v_mps: float,
                 dt_s: float) -> float:
         """Steering-wheel angle [rad] for the car at ``(x, y)`` with the unit heading
@@ -449,6 +458,117 @@ class LateralController:
         lim = p.max_steering_wheel_rad
         sw = max(-lim, min(lim, sw))
         step = p.max_steering_rate_radps * dt_s
+        last = self.angle_rad
+        self.angle_rad = max(last - step, min(last + step, sw))
+        return self.angle_rad
+
+
+@dataclass(frozen=True)
+class PathParams:
+    """Settings of the path follower (SI), :class:`PathFollower`.
+
+    lateral : the :class:`LateralParams` (wheelbase, steering ratio, look-ahead, integral
+        gain, the steering wheel's lock and rate, the standstill speed).
+    rear_axle_m : distance of the rear axle behind the chassis origin (the reference point
+        of pure pursuit), m.
+    understeer_gradient_rad_per_mps2 : the driver's knowledge of the car: the extra road-wheel
+        steer per unit lateral acceleration, rad/(m/s^2) (0: pure pursuit and the integral
+        alone find it).
+    """
+
+    lateral: LateralParams
+    rear_axle_m: float
+    understeer_gradient_rad_per_mps2: float = 0.0
+
+    def __post_init__(self):
+        for name in ("rear_axle_m", "understeer_gradient_rad_per_mps2"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise InputError(f"must be a non-negative number, got {v!r}", source=name)
+
+
+class PathFollower:
+    """Follows a route's centre line: pure pursuit with preview on the path, understeer
+    feedforward and an integral of the lateral error (issue 15).
+
+    ``road`` is a :class:`mjroll.road.lookup.RoadLookup` (its ``project`` and ``frame``).
+    Every update (the steering rate), with the rear axle's centre ``r`` (``rear_axle_m``
+    behind the chassis origin along its heading ``h``):
+
+    * ``(s_r, e) = project(r)``: its route distance and lateral offset (+ left); the
+      heading error ``psi = atan2(h) - theta(s_r)``;
+    * the goal ``g`` on the centre line ``L_d = max(L_min, v t_la)`` ahead of ``s_r``
+      (the preview), seen from ``r`` at ``(a, b)`` in the car's frame; pure pursuit's
+      circle through it, tangent to the heading, has the curvature ``kappa = 2 b / (a^2 +
+      b^2)`` (Coulter 1992; on a circle with the car on it, exactly the circle's);
+    * road-wheel steer ``delta = atan(L kappa) + K_us v^2 kappa - k_i int(e) dt``: the
+      bicycle model's kinematic steer, the understeer the car needs at the lateral
+      acceleration ``v^2 kappa`` (``understeer_gradient_rad_per_mps2``), and the integral
+      that removes what is left (clamped);
+    * the steering-wheel angle ``i_s delta``, limited to the lock and the hand's rate, as
+      :class:`LateralController`.
+
+    ``lateral_error_m``, ``heading_error_rad`` and ``route_s_m`` hold the last update's
+    figures. ``command`` uses plain floats (interpreted :func:`road_query` on the lookup's
+    list tables, a few microseconds).
+    """
+
+    def __init__(self, params: PathParams, road):
+        self.params = params
+        self.road = road
+        self._int_max = 0.02  # rad of road-wheel steer
+        self.reset()
+
+    def reset(self, s_m: float = 0.0) -> None:
+        self._integral = 0.0
+        self.angle_rad = 0.0
+        self.route_s_m = float(s_m)
+        self.lateral_error_m = 0.0
+        self.heading_error_rad = 0.0
+
+    def start(self, x_m: float, y_m: float, heading_rad: float) -> None:
+        """Find the car on the route (the projection's hint: its last distance)."""
+        lr = self.params.rear_axle_m
+        xr = x_m - lr * math.cos(heading_rad)
+        yr = y_m - lr * math.sin(heading_rad)
+        s = self.route_s_m
+        for _ in range(3):
+            s, _ = self.road.project(xr, yr, s)
+        self.reset(s)
+
+    def command(self, x_m: float, y_m: float, hx: float, hy: float, v_mps: float,
+                dt_s: float) -> float:
+        """Steering-wheel angle [rad] for the car at ``(x, y)`` with the heading ``(hx, hy)``
+        (world frame, not necessarily unit) and speed ``v``."""
+        p = self.params
+        lp = p.lateral
+        hn = math.hypot(hx, hy)
+        cx, cy = hx / hn, hy / hn
+        xr = x_m - p.rear_axle_m * cx
+        yr = y_m - p.rear_axle_m * cy
+        s, e = self.road.project(xr, yr, self.route_s_m)
+        self.route_s_m = s
+        _, _, th, _ = self.road.frame(s)
+        psi = math.atan2(cx * math.sin(th) - cy * math.cos(th),
+                         cx * math.cos(th) + cy * math.sin(th))
+        self.lateral_error_m = e
+        self.heading_error_rad = -psi
+        if v_mps < lp.min_speed_mps:
+            return self.angle_rad
+        ld = max(lp.lookahead_min_m, v_mps * lp.lookahead_s)
+        gx, gy, _, _ = self.road.frame(s + ld)
+        dx, dy = gx - xr, gy - yr
+        a = dx * cx + dy * cy
+        b = dy * cx - dx * cy
+        kappa = 2.0 * b / (a * a + b * b)
+        integ = self._integral - lp.integral_radps_per_m * e * dt_s
+        self._integral = max(-self._int_max, min(self._int_max, integ))
+        delta = (math.atan(lp.wheelbase_m * kappa)
+                 + p.understeer_gradient_rad_per_mps2 * v_mps * v_mps * kappa + self._integral)
+        sw = lp.steering_ratio * delta
+        lim = lp.max_steering_wheel_rad
+        sw = max(-lim, min(lim, sw))
+        step = lp.max_steering_rate_radps * dt_s
         last = self.angle_rad
         self.angle_rad = max(last - step, min(last + step, sw))
         return self.angle_rad

@@ -86,6 +86,14 @@ class SimOptions:
     check_validity : stop with InfeasibleError when a wheel leaves the road or the body
         pitches beyond ``max_pitch_rad`` (False: run on; the caller flags the samples).
     max_pitch_rad : bound of the body's pitch (mjroll.feasibility.MAX_PITCH_DEG), rad.
+    solver_tolerance : the constraint solver's tolerance for the run (None keeps the
+        model's). The CG solver stops when its cost improves by less than this; at the
+        MJCF's 1e-10 it may stop with a few newtons of constraint force unresolved, which
+        do work the audit cannot see: steady cornering at 2.25 m/s^2 leaves 0.07 % of the
+        drive work unexplained at 1e-10 and 0.003 % at 1e-11, at no measurable cost
+        (docs/roads.md, "Energy by mechanism"). :func:`simulate` sets
+        :data:`ROUTE_SOLVER_TOLERANCE` for a route and keeps the model's on the flat road
+        (whose results stay those of earlier releases).
     """
 
     timestep_s: float | None = None
@@ -106,6 +114,7 @@ class SimOptions:
     steering_rate_hz: float = 50.0
     check_validity: bool = True
     max_pitch_rad: float = math.radians(MAX_PITCH_DEG)
+    solver_tolerance: float | None = None
 
     def __post_init__(self):
         for name in ("output_rate_hz", "control_rate_hz", "loop_closure_bound_m",
@@ -245,7 +254,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                    tyre_params: TyreElementParams | None = None,
                    options: SimOptions | None = None, progress=None,
                    frame_sampler=None, tyre_table=None, driver=None,
-                   thermal=None, steering=None) -> MultibodyRun:
+                   thermal=None, steering=None, road=None,
+                   road_start_s_m: float = 0.0) -> MultibodyRun:
     """Drive ``model`` through ``cycle`` (anything with ``time_s``/``speed_mps``, or a
     :class:`mjroll.driver.Trace`) with the tyre fast path ``tyre_fast`` at every wheel
     (the EBM's ``fast()`` carries its table: the element then evaluates it compiled;
@@ -267,14 +277,22 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     step, integrator and flags are set for the run and restored after it. ``steering``
     (issue 12) is a :class:`Steering`: every ``steering_rate_hz`` (an option) its lateral
     controller turns the car's pose into a steering-wheel angle and its rack hook moves the
-    rack (None: the rack stays where it is). Returns a :class:`MultibodyRun`.
+    rack (None: the rack stays where it is). ``road`` (issue 15) is a
+    :class:`mjroll.road.lookup.RoadLookup`: the car is placed on the route at
+    ``road_start_s_m`` (its chassis origin over the centre line, on the route's heading,
+    its design pose turned onto the road's grade and bank there) before it settles, and the
+    tyre elements take the road under each wheel from the route at every step (grade, bank
+    and the enveloped roughness); the driver's feedforward carries the grade under the car.
+    Returns a :class:`MultibodyRun`.
     """
     opt = options or SimOptions()
     saved_opt = (float(model.opt.timestep), int(model.opt.integrator),
-                 int(model.opt.disableflags))
+                 int(model.opt.disableflags), float(model.opt.tolerance))
     try:
         if opt.timestep_s is not None:
             model.opt.timestep = opt.timestep_s
+        if opt.solver_tolerance is not None:
+            model.opt.tolerance = opt.solver_tolerance
         if opt.integrator is not None:
             model.opt.integrator = INTEGRATORS[opt.integrator]
         if model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
@@ -284,14 +302,17 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
             model.opt.disableflags |= (mujoco.mjtDisableBit.mjDSBL_CONTACT
                                        | mujoco.mjtDisableBit.mjDSBL_ISLAND)
         return _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt,
-                         progress, frame_sampler, tyre_table, driver, thermal, steering)
+                         progress, frame_sampler, tyre_table, driver, thermal, steering,
+                         road, road_start_s_m)
     finally:
-        model.opt.timestep, model.opt.integrator, model.opt.disableflags = saved_opt
+        (model.opt.timestep, model.opt.integrator, model.opt.disableflags,
+         model.opt.tolerance) = saved_opt
 
 
 def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, progress,
-              frame_sampler, tyre_table, driver, thermal=None, steering=None):
-    from mjroll.multibody.stepper import CAR_COLUMNS, WHEEL_COLUMNS, Stepper
+              frame_sampler, tyre_table, driver, thermal=None, steering=None, road_lookup=None,
+              road_start_s_m=0.0):
+    from mjroll.multibody.stepper import CAR_COLUMNS, NCAR, NWHEEL, WHEEL_COLUMNS, Stepper
 
     dt = float(model.opt.timestep)
     trace = cycle if isinstance(cycle, Trace) else Trace(cycle.time_s, cycle.speed_mps)
@@ -308,8 +329,12 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
     chassis, wheels = find_vehicle_parts(model)
     mujoco.mj_forward(model, data)
     road = _road_height(model) if opt.road_z_m is None else float(opt.road_z_m)
+    if road_lookup is not None:
+        # issue 15: the car on the route's start, settled there (below)
+        place_on_road(model, data, chassis, road_lookup, road_start_s_m, road)
+        road_lookup.reset(road_start_s_m)
     tyres = TyreSet(model, data, wheels, chassis, tyre_fast, tyre_params, road_z_m=road,
-                    eval_every=opt.tyre_eval_every, tyre_table=tyre_table)
+                    eval_every=opt.tyre_eval_every, tyre_table=tyre_table, road=road_lookup)
     if driver is None:
         driver = Driver(trace, driver_params)
     drive_share = driver_params.drive_shares()
@@ -335,6 +360,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
                       rows=n_out, mode=opt.step_mode, driver=driver, t0_s=t0,
                       ctl_every=ctl_every)
     L = stepper.arrays
+    L.route_s[0] = road_start_s_m
     ctl = L.ctl
     fault = memoryview(tyres.arrays.fault)
 
@@ -365,6 +391,13 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
         with stepper:
             ctl[0] = 0.0
             set_brakes(driver_params.hold_brake_Nm)
+            if road_lookup is not None:
+                # on a route the car settles onto a road that is not its design plane (a
+                # grade, a bank, the wheels at the roughness's heights): the tyres' static
+                # longitudinal forces can exceed the hold brake's torque, and a dry-friction
+                # brake at its limit chatters with the wheel's spin mode; the parking lock
+                # (a position limit) holds it, as it does a stopped car
+                stepper.lock_wheels()
             n_settle = int(round(opt.settle_s / dt))
             if n_settle:
                 stepper.advance(n_settle)
@@ -372,7 +405,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
             stepper.evaluate()           # this state's tyre outputs: the audit start
             audit = EnergyAudit(model, data, tyres, spin_dof)
             stepper.reset_sums()
-            L.heave_z0[0] = float(data.xipos[chassis][2])
+            L.heave_z0[0] = _heave_reference(data, chassis, road_lookup, L)
             L.step[0] = 0
             stepper.start_driver()
             if steering is not None:   # issue 12: the line to keep is the car's pose now
@@ -409,14 +442,19 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
               "speed_mps": rec[:, 0].copy(),
               "target_speed_mps": np.array([out_trace.speed(float(t)) for t in time_s])}
     for k, name in enumerate(CAR_COLUMNS[1:], start=1):
+        if name.startswith("route_") and road_lookup is None:
+            continue
         series[name] = rec[:, k].copy()
     lateral = np.array(run["lateral"][:rows], dtype=float).reshape(-1, 2)
-    series["y_m"] = lateral[:, 0]
     series["steering_wheel_angle_rad"] = lateral[:, 1]
     for i, c in enumerate(tyres.corners):
         for k, col in enumerate(WHEEL_COLUMNS):
+            if col == "road_z_m" and road_lookup is None:
+                continue
             q, unit = col.rsplit("_", 1)
-            series[f"{q}_{c}_{unit}"] = rec[:, 6 + 8 * i + k].copy()
+            series[f"{q}_{c}_{unit}"] = rec[:, NCAR + NWHEEL * i + k].copy()
+    if road_lookup is not None:
+        series.update(route_columns(road_lookup.route, series))
     sampled = np.abs(series["speed_mps"] - series["target_speed_mps"])
     trk_max = max(run["trk_max"], float(sampled.max()) if rows else 0.0)
     trk_n = run["trk_n"]
@@ -468,6 +506,7 @@ def _works(tyres, L) -> dict:
         "suspension_damping_J": -float(L.work_damper_J[0]),
         "constraint_work_J": -float(L.work_constraint_J[0]),
         "drag_work_J": float(L.work_drag_J[0]),
+        "spring_work_J": -float(L.work_spring_J[0]),
     }
 
 
@@ -624,8 +663,9 @@ def _validity(t, opt, row, corners):
         corner = corners[fz.index(min(fz))]
         raise InfeasibleError(
             f"wheel {corner} left the road (zero load): a car driving a cycle on a flat "
-            "road keeps its wheels on it, so this is an unstable element or an input "
-            "beyond the vehicle (--allow-infeasible runs on and flags such samples)",
+            "road keeps its wheels on it, so this is an unstable element, an input beyond "
+            "the vehicle or a road too rough for its speed (--allow-infeasible runs on and "
+            "flags such samples)",
             time_s=t)
     pitch = float(row[CAR_COLUMNS.index("pitch_rad")])   # positive nose-down (ISO 8855)
     if abs(pitch) > opt.max_pitch_rad:
@@ -633,6 +673,69 @@ def _validity(t, opt, row, corners):
             f"the body pitches {math.degrees(pitch):.3g} deg, beyond the bound "
             f"{math.degrees(opt.max_pitch_rad):g} deg (more than the suspension travel "
             "allows) (--allow-infeasible runs on and flags such samples)", time_s=t)
+
+
+def road_frame(lookup, s_m: float) -> np.ndarray:
+    """The smooth route's frame at distance ``s_m`` (columns: along the road in its plane,
+    to its left, its normal; world frame) and the centre-line point, as a (3, 4) array."""
+    from mjroll.road.lookup import road_query
+
+    x0, y0, th, _ = lookup.frame(s_m)
+    z0, nx, ny, nz, _, _, _, _ = road_query(lookup.G, [(0.0,) * 8], x0, y0, s_m)
+    n = np.array([nx, ny, nz])
+    t = np.array([math.cos(th), math.sin(th), 0.0])
+    t -= (t @ n) * n
+    t /= np.linalg.norm(t)
+    return np.column_stack((t, np.cross(n, t), n, [x0, y0, z0]))
+
+
+def place_on_road(model, data, chassis: int, lookup, s_m: float, design_road_z_m: float) -> None:
+    """Put the car (the tree of ``chassis``' free joint) on the route at distance ``s_m``:
+    its design pose (on the flat road at ``design_road_z_m``, heading +x) moved rigidly so
+    that the road point under the chassis origin goes to the centre line at ``s_m`` and the
+    design road plane to the route's (smooth) road plane there: heading, grade and bank.
+    The velocities are zeroed; ``mj_forward`` updates the derived quantities."""
+    qa = None
+    for j in range(model.njnt):
+        if model.jnt_bodyid[j] == chassis and model.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE:
+            qa = int(model.jnt_qposadr[j])
+    if qa is None:
+        raise InputError("the chassis needs a free joint", source="MJCF")
+    F = road_frame(lookup, s_m)
+    R, Q = F[:, :3], F[:, 3]
+    p = data.qpos[qa:qa + 3].copy()
+    c = np.array([p[0], p[1], design_road_z_m])
+    q_road = np.zeros(4)
+    mujoco.mju_mat2Quat(q_road, R.reshape(-1))
+    q = np.zeros(4)
+    mujoco.mju_mulQuat(q, q_road, data.qpos[qa + 3:qa + 7].copy())
+    data.qpos[qa:qa + 3] = Q + R @ (p - c)
+    data.qpos[qa + 3:qa + 7] = q / np.linalg.norm(q)
+    data.qvel[:] = 0.0
+    mujoco.mj_forward(model, data)
+
+
+def _heave_reference(data, chassis, lookup, L) -> float:
+    """The heave's zero: the CoM height (flat road), or its height above the route under
+    the chassis origin along the road normal, as the kernels record it."""
+    if lookup is None:
+        return float(data.xipos[chassis][2])
+    from mjroll.road.lookup import road_query
+
+    xo, yo = float(data.xpos[chassis][0]), float(data.xpos[chassis][1])
+    z, nx, ny, nz, s, _, _, _ = road_query(lookup.G, [(0.0,) * 8], xo, yo, float(L.route_s[0]))
+    L.route_s[0] = s
+    c = data.xipos[chassis]
+    return (float(c[0]) - xo) * nx + (float(c[1]) - yo) * ny + (float(c[2]) - z) * nz
+
+
+def route_columns(route, series) -> dict:
+    """The route's figures at the car's recorded route distance: heading error (the chassis
+    yaw against the route's heading, wrapped to +-pi), curvature, grade and bank there."""
+    s = series["route_s_m"]
+    err = np.angle(np.exp(1j * (series["yaw_rad"] - route.heading_at(s))))
+    return {"heading_error_rad": err, "route_curvature_1pm": route.curvature_at(s),
+            "route_grade": route.grade_at(s), "route_bank": route.bank_at(s)}
 
 
 class Steering:
@@ -655,7 +758,9 @@ class Steering:
         self._qpos_arr = None
 
     def start(self, x_m, y_m, hx, hy, data=None) -> None:
-        self.controller.set_line(x_m, y_m, math.atan2(hy, hx))
+        """The controller's start from the car's pose (a straight-line keeper takes the
+        line through it, a path follower finds the car on its route)."""
+        self.controller.start(x_m, y_m, math.atan2(hy, hx))
         self.hand_work_J = 0.0
 
     def bind(self, data) -> None:
@@ -697,8 +802,12 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     10 Hz), ``progress`` (callback, fraction 0..1), ``timestep_s`` (default
     :data:`DEFAULT_TIMESTEP_S`), ``integrator`` (default :data:`DEFAULT_INTEGRATOR`),
     ``settle_s``, ``loop_closure_bound_m``, ``tyre_eval_every``, ``step_mode``,
-    ``suspension``, ``steering`` (False: the rack held straight, no lateral controller).
-    Returns a :class:`mjroll.run.ModelResult`.
+    ``steering_rate_hz`` (default 50),
+    ``suspension``, ``steering`` (False: the rack held straight, no lateral controller),
+    ``route`` (issue 15: a :class:`mjroll.road.Route`, with its surface if any: the car
+    drives it from ``route_start_s_m``, default 0, its tyres on the route's road, the path
+    follower steering along its centre line; ``envelope``: the roughness's enveloping filter,
+    default ``"tandem"``). Returns a :class:`mjroll.run.ModelResult`.
     """
     import pandas as pd
 
@@ -752,6 +861,9 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
                     settle_s=float(options.get("settle_s", 1.5)),
                     loop_closure_bound_m=float(options.get("loop_closure_bound_m", 1e-4)),
                     road_z_m=road_z, drag_coeff_Ns2pm2=drag,
+                    steering_rate_hz=float(options.get("steering_rate_hz") or 50.0),
+                    solver_tolerance=(ROUTE_SOLVER_TOLERANCE if options.get("route") is not None
+                                      else None),
                     tyre_eval_every=int(options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)))
     sampler = options.get("frame_sampler")
     if sampler is not None:
@@ -764,17 +876,33 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
 
         wheel_thermal = tm.WheelThermal(4, conditions, tm.iso_heat_W(tyre),
                                         tyre.pressure_exponent)
+    route = options.get("route")
+    lookup = None
+    if route is not None:
+        from mjroll.road.lookup import RoadLookup
+
+        contact = static_contact_length_m(tyre, vehicle)
+        lookup = RoadLookup(route, contact_length_m=contact,
+                            envelope=options.get("envelope") or "tandem")
     steering = None
     if options.get("steering", True):
-        from mjroll.driver import LateralController, LateralParams
+        from mjroll.driver import LateralController, LateralParams, PathFollower, PathParams
         from mjroll.multibody.steering import RackSteering
 
-        steering = Steering(LateralController(LateralParams(wheelbase_m=hp.WHEELBASE_M,
-                                                            steering_ratio=hp.STEERING_RATIO)),
-                            RackSteering(model, info))
+        lat = LateralParams(wheelbase_m=hp.WHEELBASE_M, steering_ratio=hp.STEERING_RATIO)
+        if lookup is None:
+            controller = LateralController(lat)
+        else:
+            controller = PathFollower(PathParams(
+                lat, rear_axle_m=hp.LR_M,
+                understeer_gradient_rad_per_mps2=UNDERSTEER_GRADIENT_RAD_PER_MPS2), lookup)
+        steering = Steering(controller, RackSteering(model, info))
+    elif lookup is not None and abs(route.curvature_1pm).max() > 0.0:
+        raise InputError("a route with curves needs the steering", source="steering")
     run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
                          options=so, progress=options.get("progress"), frame_sampler=sampler,
-                         thermal=wheel_thermal, steering=steering)
+                         thermal=wheel_thermal, steering=steering, road=lookup,
+                         road_start_s_m=float(options.get("route_start_s_m", 0.0)))
     s = run.series
     t = s["time_s"]
     v = s["speed_mps"]
@@ -794,6 +922,8 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
         cols[f"longitudinal_force_{c}_N"] = s[f"fx_{c}_N"]
     cols.update({k: s[k] for k in s if k.startswith(("tread_temp_", "gas_temp_", "wheel_temp_",
                                                       "inflation_pressure_", "rr_"))})
+    if lookup is not None:
+        cols.update(route_series(s, run.corners))
     # with allow_infeasible the run went on: flag the samples the checks would have stopped
     lift = np.zeros(t.size, dtype=bool)
     for c in run.corners:
@@ -812,7 +942,72 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
         extra["thermal_heat_balance_J"] = summ["thermal_heat_balance_J"]
     extra["energy_audit_J"] = {k: float(v) for k, v in run.energy.items()
                                if k.endswith("_J")}
+    from mjroll.energy import mechanisms
+
+    extra["energy_by_mechanism_J"] = mechanisms(run.energy)
+    if lookup is not None:
+        extra.update(route_summary(route, lookup, s))
     return ModelResult(pd.DataFrame(cols), dict(summ["rolling_loss_by_wheel_J"]), extra)
+
+
+#: The constraint solver's tolerance on a route (SimOptions.solver_tolerance): the flat road
+#: keeps the MJCF's 1e-10, whose results earlier releases reported.
+ROUTE_SOLVER_TOLERANCE = 1e-11
+
+#: The driver's understeer gradient (PathFollower's feedforward), rad/(m/s^2): the SUV's,
+#: measured on the steady-state circle (tests/test_route_run.py, docs/roads.md "Driving a
+#: route"); the integral of the lateral error removes any mismatch.
+UNDERSTEER_GRADIENT_RAD_PER_MPS2 = 0.0
+
+
+def static_contact_length_m(tyre, vehicle) -> float:
+    """The tyre's static contact length 2a [m] for the road's enveloping filter: the tyre
+    model's own at the mean static wheel load (the EBM's), else the chord of the loaded
+    radius ``2 sqrt(2 R0 delta)`` with ``delta = F_z / k_r``."""
+    from mjroll.multibody import hardpoints as hp
+
+    loads = vehicle.static_wheel_loads_N()
+    fz = 0.5 * (loads["FL"] + loads["RL"])
+    try:
+        r = tyre.evaluate(np.array([fz]), np.array([15.0]), 0.0, 0.0)
+        half = getattr(r, "contact_half_length_m", None)
+        if half is not None and np.all(np.isfinite(half)) and float(np.ravel(half)[0]) > 0:
+            return 2.0 * float(np.ravel(half)[0])
+    except Exception:  # noqa: BLE001 - a model without the figure: the geometric chord
+        pass
+    r0 = float(vehicle.tyre.unloaded_radius_m)
+    return 2.0 * math.sqrt(2.0 * r0 * fz / hp.TYRE_VERTICAL_STIFFNESS_NPM)
+
+
+def route_series(s, corners) -> dict:
+    """The route's time-series columns of a multibody run (people's units in the names)."""
+    out = {"route_s_m": s["route_s_m"], "lateral_offset_m": s["route_l_m"],
+           "heading_error_deg": np.degrees(s["heading_error_rad"]),
+           "route_curvature_1pm": s["route_curvature_1pm"],
+           "route_grade_pct": 100.0 * s["route_grade"], "route_bank_pct": 100.0 * s["route_bank"],
+           "x_m": s["x_m"], "yaw_deg": np.degrees(s["yaw_rad"])}
+    for c in corners:
+        out[f"road_z_{c}_m"] = s[f"road_z_{c}_m"]
+    return out
+
+
+def route_summary(route, lookup, s) -> dict:
+    """The route's figures in a run's summary: the road, how well the driver kept to it."""
+    moving = s["speed_mps"] > 1.0
+    lat = np.abs(s["route_l_m"][moving]) if moving.any() else np.zeros(1)
+    head = np.abs(s["heading_error_rad"][moving]) if moving.any() else np.zeros(1)
+    st = route.stats()
+    srf = route.surface
+    out = {"route": route.name, "route_source": route.source, "route_length_m": route.length_m,
+           "route_min_radius_m": st.min_radius_m if math.isfinite(st.min_radius_m) else None,
+           "route_climb_m": abs(st.elevation_gain_m), "route_descent_m": abs(st.elevation_loss_m),
+           "route_surface": srf.source if srf is not None else "smooth",
+           "route_envelope": lookup.envelope, "route_contact_length_m": lookup.contact_length_m,
+           "route_s_end_m": float(s["route_s_m"][-1]),
+           "lateral_offset_max_m": float(lat.max()),
+           "lateral_offset_rms_m": float(np.sqrt(np.mean(lat ** 2))),
+           "heading_error_max_deg": math.degrees(float(head.max()))}
+    return out
 
 
 def _check_starts_at_rest(cycle) -> None:

@@ -40,6 +40,7 @@ from mjroll.multibody.tyre_element import (
     FMat,
     FVec,
     IVec,
+    _road_query,
     arrays_from_binding,
     evaluate_python_model,
     tyre_eval_table,
@@ -48,11 +49,20 @@ from mjroll.multibody.tyre_element import (
 )
 from mjroll.tyre.fast_kernel import lookup_from_binding
 
-#: per-wheel columns of the recorded rows, after the six of the car
+#: per-wheel columns of the recorded rows, after those of the car (``road_z_m``: the height
+#: of the road plane under the wheel, world frame)
 WHEEL_COLUMNS = ("fz_N", "fx_N", "fy_N", "toe_rad", "camber_rad", "slip_angle_rad", "frr_N",
-                 "loss_W")
+                 "loss_W", "road_z_m")
+#: the car's columns of a recorded row. On a route (``road_on``) pitch and heave are taken
+#: against the route's smooth surface under the chassis origin (pitch: the body x axis
+#: against the road's normal there; heave: the CoM's height above that road point along the
+#: normal), and ``route_s_m``, ``route_l_m`` are the chassis origin's route distance and
+#: lateral offset (left +); on the flat road pitch and heave are world-frame and the route
+#: columns 0. ``yaw_rad``: heading of the chassis x axis, counter-clockwise from world x.
 CAR_COLUMNS = ("speed_mps", "x_m", "pitch_rad", "heave_m", "drive_torque_Nm",
-               "brake_torque_Nm")
+               "brake_torque_Nm", "y_m", "yaw_rad", "route_s_m", "route_l_m")
+NCAR = len(CAR_COLUMNS)
+NWHEEL = len(WHEEL_COLUMNS)
 
 
 BVec = np.ndarray   # a bool array (as bytes in compiled code)
@@ -84,7 +94,7 @@ class LoopArrays(NamedTuple):
     ctl: FVec              # (2,) total drive torque, total brake torque (the driver's), N m
     step: IVec             # (1,) steps taken
     record_next: IVec      # (1,) 1: record a row at the next call
-    rec: FMat              # (rows, 6 + 8 n) the recorded rows (CAR_COLUMNS, WHEEL_COLUMNS)
+    rec: FMat              # (rows, NCAR + NWHEEL n) the recorded rows (CAR_COLUMNS, WHEEL_COLUMNS)
     rec_row: IVec          # (1,) rows recorded
     heave_z0: FVec         # (1,) reference height of the chassis centre of mass, m
     health: FVec           # (2,) at the last row: sum of qpos, qvel, qacc; max |qvel|
@@ -107,6 +117,25 @@ class LoopArrays(NamedTuple):
     dof_frictionloss: FVec  # (nv,) mjModel.dof_frictionloss (the brakes)
     trk: FVec              # (6,) sum of squared tracking errors, max error, updates,
     #                        speed and target at the max, its time
+    route_s: FVec          # (1,) the chassis origin's route distance (the hint of its query)
+    # the work of the dofs' forces over a step is booked at the next call, when the step's
+    # constraint forces (its solve) and its end velocities are known: F . (v0 + v1) / 2
+    qvel_prev: FVec        # (nv,) the velocities at the last call
+    tenvel_prev: FVec      # (ntendon,) the tendons' velocities at the last call
+    ten_velocity: FVec     # (ntendon,) mjData.ten_velocity
+    dof_damping: FVec      # (nv,) mjModel.dof_damping
+    tendon_damping: FVec   # (ntendon,) mjModel.tendon_damping
+    tendon_implicit: int   # 1: the integrator treats tendon damping implicitly (not Euler)
+    pend_dt: FVec          # (1,) the last call's step (0: nothing to book)
+    pend_drag: FVec        # (2,) the drag force of the last step (world x, y), N
+    # the springs' work as the integrator applies it (the audit compares it with their
+    # stored energy: the difference is the integrator's numerical loss)
+    qfrc_spring: FVec      # (nv,) mjData.qfrc_spring
+    spring_prev: FVec      # (nv,) the spring forces of the last call's state
+    dof_stiffness: FVec    # (nv,) each dof's joint stiffness (mjModel.jnt_stiffness by dof)
+    tendon_stiffness: FVec  # (ntendon,) mjModel.tendon_stiffness
+    spring_implicit: int   # 1: the integrator takes the springs at the step's end (discrete)
+    work_spring_J: FVec    # (1,) work of the springs on the system
 
 
 def loop_from_binding(b):
@@ -125,7 +154,13 @@ def loop_from_binding(b):
         ctl_dt=_c.f64s(b, 29), driver_on=_c.i64v(b, 30), chassis_qadr=_c.i64s(b, 31),
         brake_share=_c.f64v(b, 32), spin_qadr=_c.i64v(b, 33), spin_jnt=_c.i64v(b, 34),
         locked=_c.i64v(b, 35), jnt_range=_c.f64m(b, 36), jnt_limited=_c.u8v(b, 37),
-        dof_frictionloss=_c.f64v(b, 38), trk=_c.f64v(b, 39))
+        dof_frictionloss=_c.f64v(b, 38), trk=_c.f64v(b, 39), route_s=_c.f64v(b, 40),
+        qvel_prev=_c.f64v(b, 41), tenvel_prev=_c.f64v(b, 42), ten_velocity=_c.f64v(b, 43),
+        dof_damping=_c.f64v(b, 44), tendon_damping=_c.f64v(b, 45),
+        tendon_implicit=_c.i64s(b, 46), pend_dt=_c.f64v(b, 47), pend_drag=_c.f64v(b, 48),
+        qfrc_spring=_c.f64v(b, 49), spring_prev=_c.f64v(b, 50), dof_stiffness=_c.f64v(b, 51),
+        tendon_stiffness=_c.f64v(b, 52), spring_implicit=_c.i64s(b, 53),
+        work_spring_J=_c.f64v(b, 54))
 
 
 if not _c.INTERPRETED:
@@ -188,12 +223,39 @@ def apply_command(L, drive, brake, holding, v, target, t):
 
 
 @kernel(inline=True)
+def chassis_on_route(A, L):
+    """The smooth route under the chassis origin: ``(z, nx, ny, nz, s, l)`` (the hint is the
+    chassis' last route distance, kept)."""
+    ch = L.chassis
+    z, nx, ny, nz, s, l, _, _ = _road_query(A.road_G, A.road_E0, L.xpos[ch, 0],
+                                            L.xpos[ch, 1], L.route_s[0])
+    L.route_s[0] = s
+    return z, nx, ny, nz, s, l
+
+
+@kernel(inline=True)
+def grade_force(A, L, D):
+    """The weight's share along the road's grade at the car, along its heading: ``m g
+    sin(gamma)`` with ``tan(gamma) = -(n_x h_x + n_y h_y) / n_z`` (``n`` the smooth route's
+    normal under the chassis, ``h`` the unit horizontal heading), + uphill."""
+    _, nx, ny, nz, _, _ = chassis_on_route(A, L)
+    ch = L.chassis
+    hx = L.xmat[ch, 0]
+    hy = L.xmat[ch, 3]
+    hn = math.sqrt(hx * hx + hy * hy)
+    slope = -(nx * hx + ny * hy) / (nz * hn) if hn > 0.0 else 0.0
+    return D.mg * slope / math.sqrt(1.0 + slope * slope)
+
+
+@kernel(inline=True)
 def loop_pre(A, L, D, dt):
     """Before the tyre model: the built-in driver at the control periods, the drive torque
     to the wheels, the element's phase 1."""
     if L.driver_on[0] != 0 and dt > 0.0 and L.step[0] % L.ctl_every == 0:
         v = chassis_speed(L)
         t = L.t0 + L.step[0] * L.dt
+        if A.road_on != 0:
+            D.f_extra[0] = grade_force(A, L, D)
         drive, brake = driver_command(D, t, v, L.ctl_dt)
         apply_command(L, drive, brake, D.holding[0] != 0, v, D.last_target[0], t)
     drive = L.ctl[0]
@@ -214,18 +276,32 @@ def record_row(A, L, v):
         ch = L.chassis
         rec[r, 0] = v
         rec[r, 1] = L.xpos[ch, 0]
-        # pitch positive nose-down (ISO 8855): the chassis x axis' z component is negative
-        sp = -L.xmat[ch, 6]
+        if A.road_on != 0:
+            z, nx, ny, nz, s, l = chassis_on_route(A, L)
+            # pitch against the road under the car, heave above it (along its normal)
+            sp = -(L.xmat[ch, 0] * nx + L.xmat[ch, 3] * ny + L.xmat[ch, 6] * nz)
+            hv = ((L.xipos[ch, 0] - L.xpos[ch, 0]) * nx + (L.xipos[ch, 1] - L.xpos[ch, 1]) * ny
+                  + (L.xipos[ch, 2] - z) * nz)
+            rec[r, 8] = s
+            rec[r, 9] = l
+        else:
+            # pitch positive nose-down (ISO 8855): the chassis x axis' z component is negative
+            sp = -L.xmat[ch, 6]
+            hv = L.xipos[ch, 2]
+            rec[r, 8] = 0.0
+            rec[r, 9] = 0.0
         if sp > 1.0:
             sp = 1.0
         elif sp < -1.0:
             sp = -1.0
         rec[r, 2] = math.asin(sp)
-        rec[r, 3] = L.xipos[ch, 2] - L.heave_z0[0]
+        rec[r, 3] = hv - L.heave_z0[0]
         rec[r, 4] = L.ctl[0]
         rec[r, 5] = L.ctl[1]
+        rec[r, 6] = L.xpos[ch, 1]
+        rec[r, 7] = math.atan2(L.xmat[ch, 3], L.xmat[ch, 0])
         for i in range(len(A.wheel_body)):
-            o = 6 + 8 * i
+            o = NCAR + NWHEEL * i
             rec[r, o] = A.fz_N[i]
             rec[r, o + 1] = A.fx_N[i]
             rec[r, o + 2] = A.fy_N[i]
@@ -234,6 +310,7 @@ def record_row(A, L, v):
             rec[r, o + 5] = A.alpha_rad[i]
             rec[r, o + 6] = A.frr_N[i]
             rec[r, o + 7] = A.loss_W[i]
+            rec[r, o + 8] = A.road_point_m[i, 2]
         L.rec_row[0] = r + 1
     # a NaN or inf anywhere in the state makes the sum non-finite
     total = 0.0
@@ -252,10 +329,59 @@ def record_row(A, L, v):
 
 
 @kernel(inline=True)
+def settle_dof_works(L):
+    """The dofs' work over the last step (``pend_dt``), now that its constraint forces
+    (``qfrc_constraint`` of its solve) and its end velocities (this state's) are known:
+    each force times the step's mean velocity. The integrators treat joint (and, but for
+    Euler, tendon) damping implicitly, so the dampers' force over the step is the one of
+    the end velocity: ``-d v1``, ``-b (J v1)``; the drag acted at the chassis' CoM. The
+    ``discrete`` integrator also takes the springs at the step's end, ``f(q0) - h K v1``
+    (implicit in position, which damps fast spring modes numerically): their work is booked
+    so, and the audit sets it against their stored energy."""
+    h = L.pend_dt[0]
+    if h <= 0.0:
+        return
+    L.pend_dt[0] = 0.0
+    pb = 0.0
+    for k in range(len(L.spin_dof)):
+        q = L.spin_dof[k]
+        pb += L.qfrc_constraint[q] * 0.5 * (L.qvel_prev[q] + L.qvel[q])
+    pc = 0.0
+    pd = 0.0
+    ps = 0.0
+    hk = h if L.spring_implicit != 0 else 0.0
+    for q in range(len(L.qvel)):
+        v1 = L.qvel[q]
+        vm = 0.5 * (L.qvel_prev[q] + v1)
+        pc += L.qfrc_constraint[q] * vm
+        d = L.dof_damping[q]
+        if d != 0.0:
+            pd -= d * vm * v1
+        ps += (L.spring_prev[q] - hk * L.dof_stiffness[q] * v1) * vm
+    for k in range(len(L.ten_velocity)):
+        t1 = L.ten_velocity[k]
+        t0 = L.tenvel_prev[k]
+        b = L.tendon_damping[k]
+        if b != 0.0:
+            pd -= b * 0.5 * (t0 + t1) * (t1 if L.tendon_implicit != 0 else t0)
+        ks = L.tendon_stiffness[k]
+        if ks != 0.0:
+            ps -= hk * ks * 0.5 * (t0 + t1) * t1
+    L.work_spring_J[0] += ps * h
+    L.work_brake_J[0] += pb * h
+    L.work_constraint_J[0] += (pc - pb) * h
+    L.work_damper_J[0] += pd * h
+    da = L.chassis_dof
+    L.work_drag_J[0] -= (L.pend_drag[0] * 0.5 * (L.qvel_prev[da] + L.qvel[da])
+                         + L.pend_drag[1] * 0.5 * (L.qvel_prev[da + 1] + L.qvel[da + 1])) * h
+
+
+@kernel(inline=True)
 def loop_post(A, L, dt):
     """After the tyre model: the element's phase 2, drag, the dofs' energy sums, a row."""
     row = L.record_next[0] != 0
     tyre_forces(A, dt, row or dt == 0.0)
+    settle_dof_works(L)
     ch = L.chassis
     da = L.chassis_dof
     hx = L.xmat[ch, 0]
@@ -266,21 +392,15 @@ def loop_post(A, L, dt):
         fd = -cd * v * abs(v)
         L.xfrc_applied[ch, 0] = fd * hx   # at the chassis CoM (no pitch moment from drag)
         L.xfrc_applied[ch, 1] = fd * hy
-        L.work_drag_J[0] -= fd * v * dt
-    # powers of the dofs over this step (velocities at its start, constraint forces of the
-    # last solve)
-    pb = 0.0
-    for k in range(len(L.spin_dof)):
-        q = L.spin_dof[k]
-        pb += L.qfrc_constraint[q] * L.qvel[q]
-    pc = 0.0
-    pd = 0.0
+        L.pend_drag[0] = fd * hx
+        L.pend_drag[1] = fd * hy
+    # this step's works are booked at the next call (settle_dof_works)
     for q in range(len(L.qvel)):
-        pc += L.qfrc_constraint[q] * L.qvel[q]
-        pd += L.qfrc_damper[q] * L.qvel[q]
-    L.work_brake_J[0] += pb * dt
-    L.work_constraint_J[0] += (pc - pb) * dt
-    L.work_damper_J[0] += pd * dt
+        L.qvel_prev[q] = L.qvel[q]
+        L.spring_prev[q] = L.qfrc_spring[q]
+    for k in range(len(L.ten_velocity)):
+        L.tenvel_prev[k] = L.ten_velocity[k]
+    L.pend_dt[0] = dt
     if row:
         record_row(A, L, v)
         L.record_next[0] = 0
@@ -370,6 +490,19 @@ def max_gap(efc_pos, rows):
     return worst
 
 
+def _dof_stiffness(model) -> np.ndarray:
+    """Each dof's joint stiffness (a ball joint's on its three dofs, a free joint has none)."""
+    out = np.zeros(model.nv)
+    for j in range(model.njnt):
+        k = float(model.jnt_stiffness[j])
+        typ = int(model.jnt_type[j])
+        if k == 0.0 or typ == mujoco.mjtJoint.mjJNT_FREE:
+            continue
+        a = int(model.jnt_dofadr[j])
+        out[a:a + (3 if typ == mujoco.mjtJoint.mjJNT_BALL else 1)] = k
+    return out
+
+
 MODES = ("callback", "python", "interpreted")
 
 
@@ -417,7 +550,15 @@ class Stepper:
             spin_jnt=np.array(tyres.spin_joint, dtype=np.int64),
             locked=np.zeros(n, dtype=np.int64), jnt_range=model.jnt_range,
             jnt_limited=model.jnt_limited, dof_frictionloss=model.dof_frictionloss,
-            trk=np.zeros(6))
+            trk=np.zeros(6), route_s=one(), qvel_prev=np.zeros(model.nv),
+            tenvel_prev=np.zeros(model.ntendon), ten_velocity=data.ten_velocity,
+            dof_damping=model.dof_damping, tendon_damping=model.tendon_damping,
+            tendon_implicit=int(model.opt.integrator != mujoco.mjtIntegrator.mjINT_EULER),
+            pend_dt=one(), pend_drag=np.zeros(2), qfrc_spring=data.qfrc_spring,
+            spring_prev=np.zeros(model.nv), dof_stiffness=_dof_stiffness(model),
+            tendon_stiffness=model.tendon_stiffness,
+            spring_implicit=int(model.opt.integrator == mujoco.mjtIntegrator.mjINT_DISCRETE),
+            work_spring_J=one())
         if len(L.drive_share) != n:
             raise ValueError("one drive share per wheel")
         if mode is None:
@@ -542,6 +683,18 @@ class Stepper:
                 evaluate_python_model(*self._glue, tyres.fast)
                 loop_post(A, L, 0.0)
 
+    def lock_wheels(self) -> None:
+        """Engage the parking lock of every wheel now (as the driver's hold does for a
+        stopped wheel): each spin hinge pinned +-LOCK_GAP_RAD about its angle."""
+        L = self.arrays
+        for i in range(len(L.spin_jnt)):
+            j = int(L.spin_jnt[i])
+            q = float(L.qpos[L.spin_qadr[i]])
+            L.jnt_range[j, 0] = q - LOCK_GAP_RAD
+            L.jnt_range[j, 1] = q + LOCK_GAP_RAD
+            L.jnt_limited[j] = 1
+            L.locked[i] = 1
+
     def start_driver(self) -> None:
         """From now on the built-in driver runs in the kernels every control period."""
         if self.builtin_driver:
@@ -565,5 +718,7 @@ class Stepper:
         """Zero every energy sum (tyres and loop): the start of the audited interval."""
         self.tyres.reset_energies()
         L = self.arrays
-        for a in (L.work_brake_J, L.work_constraint_J, L.work_damper_J, L.work_drag_J):
+        for a in (L.work_brake_J, L.work_constraint_J, L.work_damper_J, L.work_drag_J,
+                  L.work_spring_J):
             a[:] = 0.0
+        L.pend_dt[0] = 0.0

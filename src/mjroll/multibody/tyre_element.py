@@ -78,7 +78,12 @@ import numpy as np
 from mjroll import compiled as _c
 from mjroll.compiled import kernel
 from mjroll.errors import InputError
+from mjroll.road.lookup import road_query
 from mjroll.tyre.fast_kernel import ebm_lookup, lookup_from_binding
+
+# the road query of mjroll.road.lookup (plain Python over list tables, or compiled here on
+# the route's arrays): one source for the lookup and the element
+_road_query = kernel(road_query)
 
 CORNERS = ("FL", "FR", "RL", "RR")
 
@@ -204,6 +209,20 @@ class ElementArrays(NamedTuple):
     work_slip_y_J: FVec
     work_vert_J: FVec
     work_vdamp_J: FVec
+    # the road of a route (mjroll.road.lookup): queried in phase 1 under every wheel centre
+    road_on: int           # 1: road_point_m, road_normal and road_grad from the route tables
+    road_G: FMat           # the route's geometry table (RoadLookup.arrays()[0])
+    road_E: FMat           # its effective surface (enveloped roughness) table
+    road_E0: FMat          # (1, 8) an empty surface: the smooth route (the driver's grade)
+    road_s_m: FVec         # route distance of each wheel's query (its next hint), m
+    road_l_m: FVec         # lateral offset of each wheel from the centre line, m
+    road_grad: FMat        # (n, 2) horizontal gradient of the road height under the wheel
+    # the last step's forces for the second half of its work terms (settle_pending): per
+    # wheel F_x x_t, F_y y_t, F_z n, the point of application from the wheel's CoM, the
+    # rolling moment, the aligning moment, the drive torque (3 each), the step's dt
+    pend: FMat             # (n, 25) (and the spin axis at the step's start, 22-24)
+    qvel: FVec             # (nv,) mjData.qvel
+    spin_dof: IVec         # the spin hinges' dofs
 
 
 # ------------------------------------------------------------------------------ kernels
@@ -281,10 +300,102 @@ def contact_velocities(A, i, c0, c1, c2, d0, d1, d2, h):
 
 
 @kernel(inline=True)
+def road_under_wheel(A, i):
+    """The road plane under wheel ``i`` from the route tables: the road's effective height
+    and normal at the wheel centre's horizontal position (the enveloping filter is centred
+    on the wheel centre, as MF-Swift's effective road plane is), and the gradient of the
+    height there; the wheel's last route distance is the query's hint."""
+    j = A.spin_joint[i]
+    x = A.xanchor[j, 0]
+    y = A.xanchor[j, 1]
+    z, nx, ny, nz, s, l, gx, gy = _road_query(A.road_G, A.road_E, x, y, A.road_s_m[i])
+    A.road_point_m[i, 0] = x
+    A.road_point_m[i, 1] = y
+    A.road_point_m[i, 2] = z
+    A.road_normal[i, 0] = nx
+    A.road_normal[i, 1] = ny
+    A.road_normal[i, 2] = nz
+    A.road_grad[i, 0] = gx
+    A.road_grad[i, 1] = gy
+    A.road_s_m[i] = s
+    A.road_l_m[i] = l
+
+
+@kernel(inline=True)
+def deflection_rate(A, i, vc0, vc1, vc2, n2, cosg):
+    """Rate of the radial deflection ``d delta / dt = -(v_C - v_Q).n / (-d.n)``.
+
+    ``Q`` is the road point under the wheel centre: it moves with the wheel horizontally and
+    rises at the road's rate under it, ``dz/dt = grad z . v_C`` (``road_grad``), so
+    ``(v_C - v_Q).n = (v_Cz - grad z . v_C) n_z``. For a road plane at rest (``road_grad``
+    its own slope, ``set_road_plane``) this is ``v_C.n``; on a rough road the enveloped
+    surface's height rate is not the one its normal implies, and the damper must see the
+    former."""
+    return -(vc2 - A.road_grad[i, 0] * vc0 - A.road_grad[i, 1] * vc1) * n2 / cosg
+
+
+@kernel(inline=True)
+def settle_pending(A):
+    """The second half of the last step's work terms: its forces and moments (``pend``,
+    written by :func:`tyre_forces`) with this state's velocities (a step's work is its
+    forces times the mean of its start and end velocities)."""
+    r = A.root
+    cm0 = A.subtree_com[r, 0]
+    cm1 = A.subtree_com[r, 1]
+    cm2 = A.subtree_com[r, 2]
+    ch = A.chassis
+    wc0 = A.cvel[ch, 0]
+    wc1 = A.cvel[ch, 1]
+    wc2 = A.cvel[ch, 2]
+    pd = A.pend
+    for i in range(len(A.wheel_body)):
+        hdt = 0.5 * pd[i, 21]
+        if hdt <= 0.0:
+            continue
+        pd[i, 21] = 0.0
+        b = A.wheel_body[i]
+        # The work over the step is the generalised force of the step's start (its
+        # Jacobian) times the mean generalised velocity: the end velocities are mapped with
+        # the start's joint axes. What changes over a step is the spin axis, turned by the
+        # car's yaw and the steering while the wheel spins fast: w = w_end - (s_end - s0)
+        # q_spin (the other joints are slow); the wheel's CoM is on its axis.
+        j = A.spin_joint[i]
+        sp = A.qvel[A.spin_dof[i]]
+        sgn = -1.0 if A.flip[i] != 0 else 1.0
+        u0 = A.cvel[b, 0]
+        u1 = A.cvel[b, 1]
+        u2 = A.cvel[b, 2]
+        w0 = u0 - (sgn * A.xaxis[j, 0] - pd[i, 22]) * sgn * sp
+        w1 = u1 - (sgn * A.xaxis[j, 1] - pd[i, 23]) * sgn * sp
+        w2 = u2 - (sgn * A.xaxis[j, 2] - pd[i, 24]) * sgn * sp
+        # the velocity of the wheel's point where the force was applied: its CoM's (cvel is
+        # the body's spatial velocity at the root's subtree CoM) + w x r
+        c0 = A.xipos[b, 0] - cm0
+        c1 = A.xipos[b, 1] - cm1
+        c2 = A.xipos[b, 2] - cm2
+        r0 = pd[i, 9]
+        r1 = pd[i, 10]
+        r2 = pd[i, 11]
+        v0 = A.cvel[b, 3] + u1 * c2 - u2 * c1 + w1 * r2 - w2 * r1
+        v1 = A.cvel[b, 4] + u2 * c0 - u0 * c2 + w2 * r0 - w0 * r2
+        v2 = A.cvel[b, 5] + u0 * c1 - u1 * c0 + w0 * r1 - w1 * r0
+        px = pd[i, 0] * v0 + pd[i, 1] * v1 + pd[i, 2] * v2
+        A.work_slip_x_J[i] += px * hdt
+        A.long_slip_energy_J[i] -= px * hdt
+        A.work_slip_y_J[i] += (pd[i, 3] * v0 + pd[i, 4] * v1 + pd[i, 5] * v2
+                               + pd[i, 15] * w0 + pd[i, 16] * w1 + pd[i, 17] * w2) * hdt
+        A.work_vert_J[i] += (pd[i, 6] * v0 + pd[i, 7] * v1 + pd[i, 8] * v2) * hdt
+        A.work_rr_J[i] += (pd[i, 12] * w0 + pd[i, 13] * w1 + pd[i, 14] * w2) * hdt
+        A.work_drive_J[i] += (pd[i, 18] * (w0 - wc0) + pd[i, 19] * (w1 - wc1)
+                              + pd[i, 20] * (w2 - wc2)) * hdt
+
+
+@kernel(inline=True)
 def tyre_inputs(A, dt):
     """Phase 1 of a step: geometry, radial force, slip states advanced by ``dt``
     (``dt = 0``: only evaluated) -> the tyre model's inputs (``model_in``) and which wheels
     evaluate it now (``due``)."""
+    settle_pending(A)
     n = len(A.wheel_body)
     every = A.eval_every
     count = A.eval_count[0]
@@ -301,6 +412,8 @@ def tyre_inputs(A, dt):
     for i in range(n):
         if i % 2 == 0:
             mirror_ok = False
+        if A.road_on != 0:
+            road_under_wheel(A, i)
         (c0, c1, c2, s0, s1, s2, n0, n1, n2, x0, x1, x2, y0, y1, y2, d0, d1, d2, cosg,
          h) = wheel_geometry(A, i)
         delta = A.R0 - h
@@ -316,7 +429,7 @@ def tyre_inputs(A, dt):
         Vx = vc0 * x0 + vc1 * x1 + vc2 * x2            # travel speed along the heading
         vsx = vp0 * x0 + vp1 * x1 + vp2 * x2           # longitudinal slip velocity
         vsy = vp0 * y0 + vp1 * y1 + vp2 * y2           # lateral slip velocity
-        ddelta = -(vc0 * n0 + vc1 * n1 + vc2 * n2) / cosg
+        ddelta = deflection_rate(A, i, vc0, vc1, vc2, n2, cosg)
         fzr = A.kr * delta + A.cr * ddelta
         fz = fzr if fzr > 0.0 else 0.0
         aVx = Vx if Vx >= 0.0 else -Vx
@@ -415,11 +528,20 @@ def tyre_forces(A, dt, record):
         w2 = A.cvel[b, 2]
         omega_s = w0 * s0 + w1 * s1 + w2 * s2
         tq = A.drive_torque_Nm[i]
+        hdt = 0.5 * dt
+        pd = A.pend
         if tq != 0.0:
             rt0 -= tq * s0
             rt1 -= tq * s1
             rt2 -= tq * s2
-            A.work_drive_J[i] += tq * ((w0 - wc0) * s0 + (w1 - wc1) * s1 + (w2 - wc2) * s2) * dt
+            A.work_drive_J[i] += tq * ((w0 - wc0) * s0 + (w1 - wc1) * s1 + (w2 - wc2) * s2) * hdt
+        pd[i, 18] = tq * s0
+        pd[i, 19] = tq * s1
+        pd[i, 20] = tq * s2
+        pd[i, 21] = dt
+        pd[i, 22] = s0
+        pd[i, 23] = s1
+        pd[i, 24] = s2
         if record:
             # toe: the heading against the chassis heading, both in the road plane
             hn = hx * n0 + hy * n1 + hz * n2
@@ -437,6 +559,8 @@ def tyre_forces(A, dt, record):
             A.spin_radps[i] = omega_s
         xf = A.xfrc_applied
         if A.contact[i] == 0:
+            for k in range(18):
+                pd[i, k] = 0.0
             xf[b, 0] = 0.0
             xf[b, 1] = 0.0
             xf[b, 2] = 0.0
@@ -463,7 +587,7 @@ def tyre_forces(A, dt, record):
         vsx = vp0 * x0 + vp1 * x1 + vp2 * x2
         vsy = vp0 * y0 + vp1 * y1 + vp2 * y2
         vpn = vp0 * n0 + vp1 * n1 + vp2 * n2
-        ddelta = -(vc0 * n0 + vc1 * n1 + vc2 * n2) / cosg
+        ddelta = deflection_rate(A, i, vc0, vc1, vc2, n2, cosg)
         fzr = A.kr * delta + A.cr * ddelta
         fz = A.model_in[i, 0]
         aVx = A.model_in[i, 1]
@@ -546,17 +670,38 @@ def tyre_forces(A, dt, record):
         xf[b, 3] = a1 * F2 - a2 * F1 + mt * s0 + mz * n0
         xf[b, 4] = a2 * F0 - a0 * F2 + mt * s1 + mz * n1
         xf[b, 5] = a0 * F1 - a1 * F0 + mt * s2 + mz * n2
-        # energies: power delivered to the multibody system, times dt
+        # energies: power delivered to the multibody system over the step. The forces act
+        # for the whole step, the velocities change over it: each power is taken at the
+        # step's mean velocity, half from this state's and half from the next state's
+        # (settle_pending), the work the integrator's update actually receives
         p_sx = fx * vsx
-        A.work_rr_J[i] += mrr * omega_s * dt
-        A.work_slip_x_J[i] += p_sx * dt
-        A.work_slip_y_J[i] += (fy * vsy + mz * (w0 * n0 + w1 * n1 + w2 * n2)) * dt
-        A.work_vert_J[i] += fz * vpn * dt
+        A.work_rr_J[i] += mrr * omega_s * hdt
+        A.work_slip_x_J[i] += p_sx * hdt
+        A.work_slip_y_J[i] += (fy * vsy + mz * (w0 * n0 + w1 * n1 + w2 * n2)) * hdt
+        A.work_vert_J[i] += fz * vpn * hdt
+        A.long_slip_energy_J[i] -= p_sx * hdt
+        pd[i, 0] = fx * x0
+        pd[i, 1] = fx * x1
+        pd[i, 2] = fx * x2
+        pd[i, 3] = fy * y0
+        pd[i, 4] = fy * y1
+        pd[i, 5] = fy * y2
+        pd[i, 6] = fz * n0
+        pd[i, 7] = fz * n1
+        pd[i, 8] = fz * n2
+        pd[i, 9] = a0
+        pd[i, 10] = a1
+        pd[i, 11] = a2
+        pd[i, 12] = mrr * s0
+        pd[i, 13] = mrr * s1
+        pd[i, 14] = mrr * s2
+        pd[i, 15] = mz * n0
+        pd[i, 16] = mz * n1
+        pd[i, 17] = mz * n2
         if fzr > 0.0:
             A.work_vdamp_J[i] -= A.cr * ddelta * ddelta * dt
         A.loss_energy_J[i] += loss * dt
         A.slip_loss_energy_J[i] += (loss - roll) * dt
-        A.long_slip_energy_J[i] -= p_sx * dt
         if record:
             A.fz_N[i] = fz
             A.fx_N[i] = fx
@@ -608,7 +753,10 @@ def arrays_from_binding(b):
         loss_energy_J=_c.f64v(b, 57), slip_loss_energy_J=_c.f64v(b, 58),
         long_slip_energy_J=_c.f64v(b, 59), work_drive_J=_c.f64v(b, 60),
         work_rr_J=_c.f64v(b, 61), work_slip_x_J=_c.f64v(b, 62), work_slip_y_J=_c.f64v(b, 63),
-        work_vert_J=_c.f64v(b, 64), work_vdamp_J=_c.f64v(b, 65))
+        work_vert_J=_c.f64v(b, 64), work_vdamp_J=_c.f64v(b, 65), road_on=_c.i64s(b, 66),
+        road_G=_c.f64m(b, 67), road_E=_c.f64m(b, 68), road_E0=_c.f64m(b, 69),
+        road_s_m=_c.f64v(b, 70), road_l_m=_c.f64v(b, 71), road_grad=_c.f64m(b, 72),
+        pend=_c.f64m(b, 73), qvel=_c.f64v(b, 74), spin_dof=_c.i64v(b, 75))
 
 
 @kernel(entry=True)
@@ -664,6 +812,10 @@ class TyreSet:
     mirror : let a right wheel reuse its left partner's evaluation when the inputs mirror.
     tyre_table : an :class:`mjroll.tyre.fast.EBMTable` whose lookup to use (only if it
         gives the numbers of ``fast``; the EBM's ``fast`` needs none).
+    road : a :class:`mjroll.road.lookup.RoadLookup` (None: the flat road at ``road_z_m``, or
+        the planes set with :meth:`set_road_plane`): the element then queries the road
+        plane under every wheel itself at each step (``road_point_m``, ``road_normal``,
+        ``road_grad``, ``road_s_m``, ``road_l_m`` become outputs).
 
     Named arrays (views into the element's state, writable where they are inputs):
     ``rr_scale``, ``road_point_m``, ``road_normal``, ``drive_torque_Nm`` (inputs);
@@ -676,7 +828,7 @@ class TyreSet:
 
     def __init__(self, model, data, wheels, chassis_body_id, fast, params=None,
                  road_z_m: float = 0.0, eval_every: int = 1, mirror: bool = True,
-                 tyre_table=None):
+                 tyre_table=None, road=None):
         self.params = p = params or TyreElementParams()
         self.fast = fast
         self.eval_every = max(1, int(eval_every))
@@ -741,7 +893,15 @@ class TyreSet:
             spin_radps=zeros(n), toe_rad=zeros(n), camber_rad=zeros(n), heading=zeros(n, 3),
             loss_energy_J=zeros(n), slip_loss_energy_J=zeros(n), long_slip_energy_J=zeros(n),
             work_drive_J=zeros(n), work_rr_J=zeros(n), work_slip_x_J=zeros(n),
-            work_slip_y_J=zeros(n), work_vert_J=zeros(n), work_vdamp_J=zeros(n))
+            work_slip_y_J=zeros(n), work_vert_J=zeros(n), work_vdamp_J=zeros(n),
+            road_on=0, road_G=np.zeros((3, 9)), road_E=zeros(1, 8), road_E0=zeros(1, 8),
+            road_s_m=zeros(n), road_l_m=zeros(n), road_grad=zeros(n, 2), pend=zeros(n, 25),
+            qvel=data.qvel, spin_dof=ivec([model.jnt_dofadr[j] for j in self.spin_joint]))
+        self.road = road
+        if road is not None:
+            G, E = road.arrays()
+            self._arrays = self._arrays._replace(road_on=1, road_G=G, road_E=E)
+            self._arrays.road_s_m[:] = road._s[0] if road._s else 0.0
         self._data_ref = data   # the views above live as long as data
         # the EBM's own table: the element does the lookup (a table given separately is
         # used only if it reproduces ``fast`` on a spread of inputs)
@@ -759,6 +919,13 @@ class TyreSet:
         else:
             # interpreted kernels read and write through memoryviews (same buffers)
             self._kernel_arrays = _c.as_views(self._arrays)
+            if road is not None:   # list tables: plain Python's fast form of the query
+                self._kernel_arrays = self._kernel_arrays._replace(
+                    road_G=road.G, road_E=road.E, road_E0=[(0.0,) * 8])
+            else:
+                self._kernel_arrays = self._kernel_arrays._replace(
+                    road_G=[tuple(r) for r in self._arrays.road_G.tolist()],
+                    road_E=[(0.0,) * 8], road_E0=[(0.0,) * 8])
             if self._table is not None:
                 self._table = _c.as_views(self._table) if isinstance(
                     self._table.lat, np.ndarray) else self._table
@@ -810,8 +977,13 @@ class TyreSet:
             raise InputError(f"road normal must point up, got {normal!r}", source="road")
         if at_xy is None:
             at_xy = self._arrays.xanchor[self.spin_joint[i], :2]
+        if self._arrays.road_on:
+            raise ValueError("the road planes of a route come from its tables")
+        nv = nv / norm
         self._arrays.road_point_m[i] = (float(at_xy[0]), float(at_xy[1]), float(height_m))
-        self._arrays.road_normal[i] = nv / norm
+        self._arrays.road_normal[i] = nv
+        # a plane at rest: the road under a moving wheel rises by the plane's own slope
+        self._arrays.road_grad[i] = (-nv[0] / nv[2], -nv[1] / nv[2])
 
     def reset_energies(self) -> None:
         """Zero the accumulated energies (the start of an audited interval)."""
@@ -820,6 +992,7 @@ class TyreSet:
                      "work_drive_J", "work_rr_J", "work_slip_x_J", "work_slip_y_J",
                      "work_vert_J", "work_vdamp_J"):
             getattr(a, name)[:] = 0.0
+        a.pend[:, 21] = 0.0      # nothing of an earlier step is carried into the interval
 
     # -- stored energy of the element (for the energy audit) -------------------------------
     def stored_energy_J(self) -> float:

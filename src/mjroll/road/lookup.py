@@ -62,12 +62,18 @@ def _as_array(rows) -> np.ndarray:
 
 
 def road_query(G, E, x, y, s_hint):
-    """Road height and unit normal at world ``(x, y)`` (module docstring).
+    """Road height, unit normal and height gradient at world ``(x, y)`` (module docstring).
 
     ``G``, ``E``: the geometry and surface tables of :class:`RoadLookup`, row 0 a header, one
     row per station after it (lists of tuples for plain Python, 2-D float64 arrays for
-    numba). Returns ``(z, nx, ny, nz, s, l)``: road height [m], unit normal (world), route
-    distance and lateral offset (left +) of the point [m].
+    numba). Returns ``(z, nx, ny, nz, s, l, gx, gy)``: road height [m], unit normal (world),
+    route distance and lateral offset (left +) of the point [m], and the horizontal gradient
+    of the road *height* ``(dz/dx, dz/dy)`` [m/m].
+
+    The normal comes from the effective slope of the enveloping filter, the gradient from
+    the effective height itself (``grad z . v`` is the rate at which the road under a wheel
+    moving at ``v`` rises, what the tyre's vertical damping needs); on a smooth route the
+    two agree, on a rough one the tandem cam's slope is not the derivative of its height.
     """
     n, _, h, ih, _, _, _, _, _ = G[0]
     last = int(n) - 2
@@ -136,23 +142,34 @@ def road_query(G, E, x, y, s_hint):
     z = zc + bank * l
     zs = grade + dbank * l
     zl = bank
-    ns, nv, s0, _, ihs, v0, _, ihv = E[0]
+    zh = zs        # the s-derivative of the height (zs carries the filter's slope)
+    hd = E[0]      # header: indexed, the rows of a many-track grid are wider than it
+    ns = hd[0]
+    nv = hd[1]
     if ns > 1.5:
+        s0 = hd[2]
+        ihs = hd[4]
         us = (s - s0) * ihs
+        held = 0.0
         if us < 0.0:
             us = 0.0
+            held = 1.0
         j = int(us)
         if j > ns - 2:
             j = int(ns) - 2
         fs = us - j
         if fs > 1.0:
             fs = 1.0
+            held = 1.0
         row0 = E[1 + j]
         row1 = E[2 + j]
         if nv < 1.5:
             z += row0[0] + (row1[0] - row0[0]) * fs
             zs += row0[1] + (row1[1] - row0[1]) * fs
+            zh += (1.0 - held) * (row1[0] - row0[0]) * ihs
         else:
+            v0 = hd[5]
+            ihv = hd[7]
             uv = (l - v0) * ihv
             k = 0
             fv = 0.0
@@ -172,16 +189,20 @@ def road_query(G, E, x, y, s_hint):
             h10 = row1[p]
             h11 = row1[p + 2]
             e0 = h00 + (h01 - h00) * fv
-            z += e0 + (h10 + (h11 - h10) * fv - e0) * fs
+            e1 = h10 + (h11 - h10) * fv
+            z += e0 + (e1 - e0) * fs
             d0 = row0[p + 1] + (row0[p + 3] - row0[p + 1]) * fv
             d1 = row1[p + 1] + (row1[p + 3] - row1[p + 1]) * fv
             zs += d0 + (d1 - d0) * fs
+            zh += (1.0 - held) * (e1 - e0) * ihs
             zl += inside * ((h01 - h00) + ((h11 - h10) - (h01 - h00)) * fs) * ihv
-    gs = zs / (1.0 - kap * l)
+    rad = 1.0 / (1.0 - kap * l)
+    gs = zs * rad
     gx = gs * ct - zl * st
     gy = gs * st + zl * ct
     inv = 1.0 / math.sqrt(1.0 + gx * gx + gy * gy)
-    return z, -gx * inv, -gy * inv, inv, s, l
+    hs = zh * rad
+    return (z, -gx * inv, -gy * inv, inv, s, l, hs * ct - zl * st, hs * st + zl * ct)
 
 
 class RoadLookup:
@@ -247,12 +268,12 @@ class RoadLookup:
 
     def query(self, x: float, y: float, s_hint: float):
         """``(z, nx, ny, nz, s, l)`` at world ``(x, y)``: :func:`road_query` on the tables."""
-        return road_query(self.G, self.E, x, y, s_hint)
+        return road_query(self.G, self.E, x, y, s_hint)[:6]
 
     def contact(self, wheel: int, x: float, y: float):
         """Road height and unit normal ``(z, nx, ny, nz)`` under wheel ``wheel`` at world
         ``(x, y)``; the wheel's cursor (its last route distance) is the hint."""
-        z, nx, ny, nz, s, _ = road_query(self.G, self.E, x, y, self._s[wheel])
+        z, nx, ny, nz, s, _, _, _ = road_query(self.G, self.E, x, y, self._s[wheel])
         self._s[wheel] = s
         return z, nx, ny, nz
 
@@ -295,6 +316,6 @@ class RoadLookup:
         G, E = self.G, self.E
         for k in range(x.size):
             r = road_query(G, E, float(x[k]), float(y[k]), s)
-            out[k] = r
+            out[k] = r[:6]
             s = r[4]
         return tuple(out.T)
