@@ -48,6 +48,7 @@ import mujoco
 import numpy as np
 
 from mjroll.multibody import hardpoints as hp
+from mjroll.multibody.kinematics import equality_rows
 from mjroll.multibody.model import load_model, measure_toe_camber
 from mjroll.multibody.steering import set_rack_position
 
@@ -57,17 +58,6 @@ MOMENT_STEPS_NM = tuple(np.linspace(-300.0, 300.0, 7))
 BOUNCE_STEPS_M = tuple(np.linspace(-0.05, 0.05, 11))
 ROLL_STEPS_RAD = tuple(np.radians(np.linspace(-2.0, 2.0, 9)))
 RACK_STEPS_M = tuple(np.linspace(-0.01, 0.01, 5))
-
-
-def _equality_rows(model, data) -> tuple[np.ndarray, np.ndarray]:
-    rows = np.flatnonzero(data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
-    if mujoco.mj_isSparse(model):
-        jac = np.zeros((data.nefc, model.nv))
-        mujoco.mju_sparse2dense(jac, data.efc_J, data.efc_J_rownnz, data.efc_J_rowadr,
-                                data.efc_J_colind)
-    else:
-        jac = np.asarray(data.efc_J).reshape(data.nefc, model.nv)
-    return jac[rows].copy(), np.asarray(data.efc_pos)[rows].copy()
 
 
 class StaticRig:
@@ -131,7 +121,7 @@ class StaticRig:
     def _residual(self, lam, f_pad, loads, targets):
         m, d = self.model, self.data
         mujoco.mj_forward(m, d)
-        jeq, req = _equality_rows(m, d)
+        jeq, req = equality_rows(m, d)
         jz = []
         rz = []
         for c in hp.CORNERS:
@@ -156,7 +146,7 @@ class StaticRig:
         set_rack_position(m, self.info, rack_m)
         n = len(self.free)
         mujoco.mj_forward(m, d)
-        n_eq = _equality_rows(m, d)[1].size
+        n_eq = equality_rows(m, d)[1].size
         if self.lam is None or self.lam.size != n_eq:
             self.lam = np.zeros(n_eq)
             self.f_pad = np.array([hp.static_wheel_load_N(c) for c in hp.CORNERS])

@@ -38,7 +38,7 @@ from mjroll.multibody.model import (
 MAX_TRAVEL_M = 0.12  # the joint ranges (bump stops) allow a little more
 
 
-def _equality_rows(model, data) -> tuple[np.ndarray, np.ndarray]:
+def equality_rows(model, data) -> tuple[np.ndarray, np.ndarray]:
     """(J, r): the equality-constraint Jacobian rows and residuals of the current pose."""
     rows = np.flatnonzero(data.efc_type == mujoco.mjtConstraint.mjCNSTR_EQUALITY)
     if mujoco.mj_isSparse(model):
@@ -87,7 +87,7 @@ class TravelSolver:
         m, d, info = self.model, self.data, self.info
         for _ in range(max_iter):
             mujoco.mj_forward(m, d)
-            jeq, req = _equality_rows(m, d)
+            jeq, req = equality_rows(m, d)
             jz, rz = [], []
             for c, dz in dz_m.items():
                 sid = info.spindle_site[c]
@@ -120,7 +120,7 @@ class TravelSolver:
         the bias and passive forces of the current state (``data.qvel`` as set)."""
         m, d, info = self.model, self.data, self.info
         mujoco.mj_forward(m, d)
-        jeq, _ = _equality_rows(m, d)
+        jeq, _ = equality_rows(m, d)
         cols = [jeq.T]
         for c in hp.CORNERS:
             g = self.contact(c)
@@ -143,7 +143,7 @@ class TravelSolver:
         m, d, info = self.model, self.data, self.info
         f0 = self.wheel_forces()
         mujoco.mj_forward(m, d)
-        jeq, _ = _equality_rows(m, d)
+        jeq, _ = equality_rows(m, d)
         jz = []
         for c in hp.CORNERS:
             mujoco.mj_jacSite(m, d, self._jac, None, info.spindle_site[c])
