@@ -559,3 +559,77 @@ def write_outputs(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
     write_parquet(paths["timeseries"], result.timeseries)
     write_json(paths["summary"], result.summary)
     return paths
+
+
+# --- routes (issue 15) -------------------------------------------------------------------------
+def prepare_route(route, *, roughness: str | None = None, seed: int = 1, surface=None,
+                  track_m: float = 1.6):
+    """A route (file, example name or :class:`mjroll.road.Route`) with the surface asked
+    for: an ISO 8608 class laid on it (``roughness``, ``seed``) or a surface file."""
+    from mjroll.road import load_route
+    from mjroll.road.roughness import load_surface, roughness_for_route
+
+    rt = load_route(route)
+    if roughness and surface:
+        raise InputError("give a roughness class or a surface file, not both", source="surface")
+    if roughness:
+        rt = rt.with_surface(roughness_for_route(rt, roughness, seed=seed, track_m=track_m))
+    elif surface:
+        srf = load_surface(surface, track_m)
+        if srf.s0_m > 1e-6 or srf.end_m < rt.length_m - 1e-6:
+            raise InputError(f"the surface covers {srf.s0_m:.1f}-{srf.end_m:.1f} m, the route "
+                             f"0-{rt.length_m:.1f} m", source=str(surface))
+        rt = rt.with_surface(srf)
+    return rt
+
+
+#: The half-car drives a route only if it is straight to this curvature (radius 10 km: at
+#: 30 m/s a lateral acceleration of 0.09 m/s^2, what a GPS track's smoothing leaves of noise).
+HALFCAR_MAX_CURVATURE_1PM = 1e-4
+
+
+def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
+              speed_limit_kmh: float | None = None, a_lat_mps2: float | None = None,
+              mu: float | None = None, options: Mapping[str, Any] | None = None,
+              **kw) -> RunResult:
+    """Drive ``route`` (a :class:`mjroll.road.Route`, a route file or an example name; see
+    :func:`prepare_route` for its surface) with ``model``.
+
+    The speed trace is :func:`mjroll.road.route.route_cycle`'s: ``cycle`` (a cycle's speed
+    mapped onto the route by distance), ``speed_limit_kmh`` with the comfort lateral
+    acceleration ``a_lat_mps2``, or the route's own speed. The trace's friction demand on the
+    route (curvature, bank, grade, acceleration) is checked against ``mu`` first
+    (:func:`mjroll.road.route.check_grip`): beyond it the run is refused (InputError naming
+    where and by how much) unless ``options["allow_infeasible"]``. The multibody model
+    drives the route itself (road under every wheel, path following); the half-car drives
+    its grade and roughness and refuses curves (it has no lateral dynamics); the
+    conventional approach is the route-blind reference. Other keywords go to
+    :func:`run_cycle`.
+    """
+    from mjroll.road.route import A_LAT_COMFORT_MPS2, MU_DRY, check_grip, route_cycle
+
+    rt = prepare_route(route) if not hasattr(route, "curvature_1pm") else route
+    opts = dict(options or {})
+    key = str(model).lower()
+    if key == "halfcar":
+        k = np.abs(rt.curvature_1pm)
+        if k.size and float(k.max()) > HALFCAR_MAX_CURVATURE_1PM:
+            i = int(np.argmax(k))
+            raise InputError(
+                f"{rt.where(i * rt.ds_m)}: radius {1.0 / float(k[i]):.0f} m; the half-car has "
+                "no lateral dynamics and no roll and cannot drive curves (use --model "
+                "multibody, or a straight route)", source=rt.source or rt.name)
+    cyc = route_cycle(rt, cycle, speed_limit_kmh=speed_limit_kmh,
+                      a_lat_mps2=A_LAT_COMFORT_MPS2 if a_lat_mps2 is None else a_lat_mps2)
+    grip = check_grip(rt, cyc, MU_DRY if mu is None else mu,
+                      raise_error=not opts.get("allow_infeasible"))
+    opts["route"] = rt
+    res = run_cycle(cyc, model, options=opts, **kw)
+    s = res.summary
+    s["route_grip_mu_required_max"] = grip.max_mu_required
+    s["route_grip_mu"] = grip.mu
+    s["route_grip_exceeded_m"] = grip.exceeded_m
+    s.setdefault("route", rt.name)
+    s.setdefault("route_source", rt.source)
+    s.setdefault("route_length_m", rt.length_m)
+    return res

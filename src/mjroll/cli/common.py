@@ -64,7 +64,8 @@ def alignment_from_args(args):
 
 def default_out_dir(cycle: str, suffix: str) -> Path:
     """``runs/<cycle>_<suffix>``, the cycle named by its built-in name or its file's stem."""
-    stem = Path(cycle).stem if ("/" in cycle or cycle.lower().endswith(".csv")) else cycle
+    stem = Path(cycle).stem if ("/" in cycle or cycle.lower().endswith((".csv", ".gpx", ".crg"))
+                               ) else cycle
     stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem.lower())
     return Path("runs") / f"{stem}_{suffix}"
 

@@ -20,6 +20,8 @@ def register(sub) -> None:
     from mjroll.cycles import BUILTIN_CYCLES
     from mjroll.run import DEFAULT_MODEL, MAX_RATE_HZ, MODELS
     from mjroll.multibody.sim import DEFAULT_TIMESTEP_S as MB_STEP_S
+    from mjroll.road import EXAMPLES as ROAD_EXAMPLES
+    from mjroll.road.route import A_LAT_COMFORT_MPS2, MU_DRY
 
     p = sub.add_parser(
         "run", help="simulate one cycle and compare with the conventional rolling loss",
@@ -28,9 +30,11 @@ def register(sub) -> None:
         "together or none. Angles in degrees (toe-in positive, camber negative when the "
         "top leans inboard). Exit status 2 for bad input, 3 when the simulation fails or "
         "the trace is physically impossible for the vehicle (docs/errors.md).")
-    p.add_argument("cycle", metavar="CYCLE",
-                   help=f"built-in cycle ({', '.join(BUILTIN_CYCLES)}; wltc = wltc3b) or "
-                   "the path of a CSV file with time_s and speed_kmh|speed_mps|speed_mph")
+    p.add_argument("cycle", metavar="CYCLE|ROUTE",
+                   help=f"built-in cycle ({', '.join(BUILTIN_CYCLES)}; wltc = wltc3b), "
+                   "the path of a CSV file with time_s and speed_kmh|speed_mps|speed_mph, or "
+                   f"a route (docs/roads.md): a route CSV (distance_m, ...), a GPX track, an "
+                   f"OpenCRG file or an example ({', '.join(ROAD_EXAMPLES)})")
     p.add_argument("--model", default=DEFAULT_MODEL, choices=sorted(MODELS),
                    help=f"vehicle model (default {DEFAULT_MODEL})")
     add_alignment_options(p)
@@ -53,6 +57,29 @@ def register(sub) -> None:
     p.add_argument("--plot", action="store_true",
                    help="also write the paper's figures 3, 8-13 for this run (PNG) into --out")
     p.add_argument("--quiet", action="store_true", help="no progress output")
+    g = p.add_argument_group(
+        "routes", "when the argument is a route: the speed trace (one of --cycle, "
+        "--speed-limit-kmh, or the route's own speed), its grip check, the surface")
+    g.add_argument("--cycle", dest="route_cycle", metavar="NAME_OR_PATH",
+                   help="drive this cycle's speed trace along the route (mapped by distance)")
+    g.add_argument("--speed-limit-kmh", type=bounded_number(400.0, "km/h", low=0.0),
+                   metavar="V", help="legal limit: the driver's speed profile follows it")
+    g.add_argument("--a-lat", type=bounded_number(15.0, "m/s^2", low=0.0), metavar="M/S2",
+                   default=A_LAT_COMFORT_MPS2,
+                   help=f"comfort lateral acceleration (default {A_LAT_COMFORT_MPS2})")
+    g.add_argument("--mu", type=bounded_number(3.0, "", low=0.0), default=MU_DRY,
+                   help=f"tyre-road friction of the grip check (default {MU_DRY}; beyond it "
+                   "exit 2 unless --allow-infeasible)")
+    g.add_argument("--roughness", metavar="A-H",
+                   help="lay an ISO 8608 random surface of this class on the route")
+    g.add_argument("--seed", type=int, default=1, help="seed of --roughness (default 1)")
+    g.add_argument("--surface", metavar="FILE",
+                   help="lay this surface on the route (two-track CSV or OpenCRG grid)")
+    g.add_argument("--track-m", type=bounded_number(5.0, "m", low=0.0), default=1.6,
+                   metavar="M", help="wheel-track distance of --roughness (default 1.6)")
+    g.add_argument("--envelope", choices=("tandem", "average", "point"), default=None,
+                   help="the tyre's enveloping of the roughness (default tandem: MF-Swift's "
+                   "tandem elliptical cam)")
     from mjroll.cli.record_opts import add_rerun_options
     add_rerun_options(p)
     p.set_defaults(func=run)
@@ -60,7 +87,9 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from mjroll.cli.record_opts import finish_rerun, prepare_rerun, report_rerun
+    from mjroll.errors import InputError
     from mjroll.output import transaction
+    from mjroll.road import is_route
     from mjroll.run import run_cycle, write_outputs
 
     out = out_dir(args.out, default_out_dir(args.cycle, args.model))
@@ -74,9 +103,26 @@ def run(args) -> int:
     if progress is not None:
         options["progress"] = progress
     rerun_ctx = prepare_rerun(args, options)
-    result = run_cycle(args.cycle, args.model, vehicle=args.vehicle, tyre_model=args.tyre_model,
-                       alignment=alignment_from_args(args), options=options,
-                       thermal=thermal)
+    common = dict(vehicle=args.vehicle, tyre_model=args.tyre_model,
+                  alignment=alignment_from_args(args), options=options, thermal=thermal)
+    if is_route(args.cycle):
+        from mjroll.run import prepare_route, run_route
+
+        route = prepare_route(args.cycle, roughness=args.roughness, seed=args.seed,
+                              surface=args.surface, track_m=args.track_m)
+        if args.envelope:
+            options["envelope"] = args.envelope
+        result = run_route(route, args.model, cycle=args.route_cycle,
+                           speed_limit_kmh=args.speed_limit_kmh, a_lat_mps2=args.a_lat,
+                           mu=args.mu, **common)
+    else:
+        for flag, val in (("--cycle", args.route_cycle), ("--speed-limit-kmh",
+                          args.speed_limit_kmh), ("--roughness", args.roughness),
+                          ("--surface", args.surface), ("--envelope", args.envelope)):
+            if val is not None:
+                raise InputError(f"applies to a route, and {args.cycle!r} is a cycle",
+                                 source=flag)
+        result = run_cycle(args.cycle, args.model, **common)
     if progress is not None:
         progress.done()
     figs = []
@@ -98,6 +144,18 @@ def run(args) -> int:
           f"toe {s['toe_front_deg']:+.2f}/{s['toe_rear_deg']:+.2f} deg  "
           f"camber {s['camber_front_deg']:+.2f}/{s['camber_rear_deg']:+.2f} deg (front/rear)")
     print(f"  distance {s['distance_m']:.0f} m in {s['duration_s']:.0f} s")
+    if s.get("route_length_m") is not None and "lateral_offset_max_m" in s:
+        print(f"  route             {s['route']} ({s['route_length_m']:.0f} m, surface "
+              f"{s.get('route_surface', 'smooth')}): lateral offset max "
+              f"{s['lateral_offset_max_m']:.2f} m, rms {s['lateral_offset_rms_m']:.2f} m; "
+              f"heading error max {s['heading_error_max_deg']:.1f} deg; grip mu "
+              f"{s['route_grip_mu_required_max']:.2f} of {s['route_grip_mu']:.2f}")
+    mech = s.get("energy_by_mechanism_J")
+    if mech:
+        parts = [(k[:-2].replace("_", " "), v) for k, v in mech.items()
+                 if k not in ("residual_J",) and abs(v) >= 0.5]
+        print("  drive work by mechanism (kJ): " + ", ".join(
+            f"{name} {v / 1e3:.2f}" for name, v in parts))
     print(f"  rolling loss      {s['rolling_loss_J'] / 1e3:10.1f} kJ  (mean RRC "
           f"{s['mean_rrc']:.5f}, front share {s['rolling_loss_front_share']:.1%})")
     print(f"  conventional      {s['rolling_loss_conventional_J'] / 1e3:10.1f} kJ  "

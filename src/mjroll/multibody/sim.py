@@ -406,6 +406,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
             audit = EnergyAudit(model, data, tyres, spin_dof)
             stepper.reset_sums()
             L.heave_z0[0] = _heave_reference(data, chassis, road_lookup, L)
+            com_height = _com_height(model, data, chassis, road_lookup, road, L)
             L.step[0] = 0
             stepper.start_driver()
             if steering is not None:   # issue 12: the line to keep is the car's pose now
@@ -483,6 +484,8 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
         "real_time_factor": sim_s / wall if wall > 0 else float("inf"),
         **track,
     }
+    if road_lookup is not None:
+        summary["com_height_m"] = com_height
     if th_hook is not None:
         series.update({k: x[:rows] for k, x in th_hook.columns(tyres.corners).items()})
         summary["thermal_heat_balance_J"] = th_hook.heat_balance()
@@ -729,6 +732,19 @@ def _heave_reference(data, chassis, lookup, L) -> float:
     return (float(c[0]) - xo) * nx + (float(c[1]) - yo) * ny + (float(c[2]) - z) * nz
 
 
+def _com_height(model, data, chassis, lookup, road_z_m, L) -> float:
+    """The whole car's centre of mass above the road (along the smooth route's normal under
+    the chassis origin on a route), m: the lever arm of the load transfers."""
+    c = data.subtree_com[int(model.body_rootid[chassis])]
+    if lookup is None:
+        return float(c[2]) - road_z_m
+    from mjroll.road.lookup import road_query
+
+    xo, yo = float(data.xpos[chassis][0]), float(data.xpos[chassis][1])
+    z, nx, ny, nz, _, _, _, _ = road_query(lookup.G, [(0.0,) * 8], xo, yo, float(L.route_s[0]))
+    return (float(c[0]) - xo) * nx + (float(c[1]) - yo) * ny + (float(c[2]) - z) * nz
+
+
 def route_columns(route, series) -> dict:
     """The route's figures at the car's recorded route distance: heading error (the chassis
     yaw against the route's heading, wrapped to +-pi), curvature, grade and bank there."""
@@ -938,6 +954,8 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
                                   "energy_balance_residual_rel", "tracking_max_abs_kmh",
                                   "tracking_rms_kmh", "real_time_factor")}
     extra["sample_rate_hz"] = so.output_rate_hz
+    if "com_height_m" in summ:
+        extra["com_height_m"] = summ["com_height_m"]
     if "thermal_heat_balance_J" in summ:
         extra["thermal_heat_balance_J"] = summ["thermal_heat_balance_J"]
     extra["energy_audit_J"] = {k: float(v) for k, v in run.energy.items()

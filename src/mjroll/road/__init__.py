@@ -13,7 +13,7 @@ from pathlib import Path
 from mjroll.errors import InputError
 from mjroll.road.route import Route, read_route_csv
 
-__all__ = ["EXAMPLES", "Route", "load_route", "read_route_csv"]
+__all__ = ["EXAMPLES", "Route", "is_route", "load_route", "read_route_csv"]
 
 #: Shipped example routes (``roads/`` of the repository, ``roads/SOURCES.md``).
 EXAMPLES = {
@@ -50,3 +50,25 @@ def load_route(name_or_path, **kw) -> Route:
         return read_route_csv(path, **kw)
     raise InputError(f"unknown route file type {suffix!r} (expected .csv, .gpx or .crg)",
                      source=text)
+
+
+def is_route(name_or_path) -> bool:
+    """Whether a command-line argument names a route rather than a cycle: a ``.gpx`` or
+    ``.crg`` file, a shipped example (:data:`EXAMPLES`), or a CSV whose header (its first
+    line that is not a comment) has a ``distance_m`` column."""
+    text = str(name_or_path)
+    path = Path(text)
+    suffix = path.suffix.lower()
+    if suffix in (".gpx", ".crg"):
+        return True
+    if text.strip().lower() in EXAMPLES and not path.exists():
+        return True
+    if suffix == ".csv" and path.is_file():
+        try:
+            with open(path, encoding="utf-8", errors="replace") as f:
+                for line in f:
+                    if line.strip() and not line.lstrip().startswith("#"):
+                        return "distance_m" in [c.strip().lower() for c in line.split(",")]
+        except OSError:
+            return False
+    return False
