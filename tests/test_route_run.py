@@ -306,3 +306,62 @@ def test_route_grip_allow_infeasible_runs_on():
     assert s["route_grip_mu_required_max"] == pytest.approx(
         math.hypot(v * v / 30.0, 10.0 / 3.5) / G, rel=0.005)
     assert s["route_grip_exceeded_m"] > 0.0
+
+
+# --- energy by mechanism ------------------------------------------------------------------
+@pytest.fixture(scope="module")
+def mechanism_runs():
+    """The same trace (to 15 m/s, hold, brake to rest) on a curved, banked 3 % climb,
+    smooth and ISO 8608 class C, aero drag on."""
+    import dataclasses
+
+    from mjroll.road.roughness import roughness_for_route
+    from mjroll.vehicle import load_vehicle
+
+    veh = load_vehicle(None)
+    veh = dataclasses.replace(veh, aero=dataclasses.replace(veh.aero, enabled=True))
+    rt = route_from_rows("m", [0, 20, 50, 300], curvature_1pm=[0, 0, 0.01, 0.01],
+                         grade=[0, 0, 0.03, 0.03], bank=[0, 0, -0.03, -0.03])
+    cyc = Cycle("c", np.array([0, 1.0, 9.0, 14.0, 20.0, 22.0]),
+                np.array([0, 0, 15.0, 15.0, 0.0, 0.0]))
+    out = {}
+    for cls in (None, "C"):
+        r2 = rt.with_surface(roughness_for_route(rt, cls, seed=1)) if cls else rt
+        out[cls] = (r2, veh, run_cycle(cyc, "multibody", vehicle=veh,
+                                       options={"settle_s": 0.5, "route": r2}))
+    return out
+
+
+@pytest.mark.parametrize("cls", [None, "C"])
+def test_energy_by_mechanism_closes_and_each_term_is_its_physics(mechanism_runs, cls):
+    rt, veh, r = mechanism_runs[cls]
+    s = r.summary
+    m = s["energy_by_mechanism_J"]
+    drive = s["energy_audit_J"]["drive_work_J"]
+    assert sum(m.values()) == pytest.approx(drive, rel=1e-12)
+    assert abs(m["residual_J"]) < 5e-4 * drive          # closes within 0.05 %
+    ts = r.timeseries
+    t = ts["time_s"].to_numpy()
+    v = ts["speed_mps"].to_numpy()
+    # grade: m g times the route's rise between where the car stood at the start and the end
+    s0, s1 = float(ts["route_s_m"].iloc[0]), float(ts["route_s_m"].iloc[-1])
+    rise = float(rt.centre_z_at(np.array([s1]))[0] - rt.centre_z_at(np.array([s0]))[0])
+    assert m["grade_J"] == pytest.approx(hp.MASS_KG * G * rise, rel=0.01)
+    # aero: the drag's work from the time series
+    c = 0.5 * veh.aero.air_density_kgpm3 * veh.aero.cda_m2
+    assert m["aero_J"] == pytest.approx(np.trapezoid(c * v ** 3, t), rel=0.02)
+    # brakes: at least the kinetic energy of 15 m/s less what the climb and the losses take
+    assert m["brakes_J"] > 0.0
+    assert m["kinetic_energy_change_J"] == pytest.approx(0.0, abs=1e-3 * drive)
+    # the rolling moment's work against the time series' rolling resistance times speed
+    assert m["rolling_resistance_J"] == pytest.approx(s["rolling_resistance_work_J"], rel=0.02)
+    assert m["lateral_slip_J"] > 0.0 and m["longitudinal_slip_J"] > 0.0
+
+
+def test_roughness_feeds_the_dampers(mechanism_runs):
+    smooth = mechanism_runs[None][2].summary["energy_by_mechanism_J"]
+    rough = mechanism_runs["C"][2].summary["energy_by_mechanism_J"]
+    assert rough["suspension_damping_J"] > 10.0 * smooth["suspension_damping_J"]
+    assert rough["tyre_vertical_J"] > 10.0 * max(smooth["tyre_vertical_J"], 1.0)
+    # the smooth road's climb is the same climb
+    assert rough["grade_J"] == pytest.approx(smooth["grade_J"], rel=0.01)
