@@ -365,3 +365,12 @@ def test_roughness_feeds_the_dampers(mechanism_runs):
     assert rough["tyre_vertical_J"] > 10.0 * max(smooth["tyre_vertical_J"], 1.0)
     # the smooth road's climb is the same climb
     assert rough["grade_J"] == pytest.approx(smooth["grade_J"], rel=0.01)
+
+
+def test_cli_halfcar_drives_a_straight_rough_crg(tmp_path, short_cycle, capsys):
+    rc = main(["run", "iso-c", "--model", "halfcar", "--cycle", str(short_cycle),
+               "--out", str(tmp_path / "o"), "--json", "--quiet"])
+    assert rc == 0
+    s = json.loads(capsys.readouterr().out)
+    assert s["route"] == "iso8608_class_c_400m" and s["suspension_damping_J"] > 0.0
+    assert s["sample_rate_hz"] == 100.0

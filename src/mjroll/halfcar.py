@@ -231,6 +231,121 @@ def trapezoid(y: np.ndarray, t: np.ndarray):
     return float(out) if out.ndim == 0 else out
 
 
+# --- routes: grade and roughness (issue 15) ---------------------------------------------------
+#: The half-car's default output rate on a rough route (the loads follow the road's waves).
+ROUGH_RATE_HZ = 100.0
+#: Step of the road response's integration, s (first-order hold of the road inputs).
+ROAD_STEP_S = 0.005
+
+
+def road_input_matrix(vehicle: Vehicle) -> np.ndarray:
+    """``B`` of ``dx/dt = A x + B u`` for the road inputs ``u = [a_g, u_f, u_r, du_f, du_r]``:
+    ``a_g = g sin(gamma)`` the weight's share along a grade (it loads the body as an
+    acceleration does, at the CG height) and the road heights (and rates) under the front and
+    rear axle, which enter through the axle springs and dampers:
+    ``F_f = F_f0 - 2 k_f (z - l_f theta - u_f) - 2 c_f (dz - l_f dtheta - du_f)`` (Eq. 3 with
+    the road), likewise ``F_r`` with ``+ l_r`` (Eq. 4)."""
+    m, iyy = vehicle.mass_kg, vehicle.iyy_kgm2
+    lf, lr = vehicle.lf_m, vehicle.lr_m
+    kf, kr = 2.0 * vehicle.front.stiffness_N_per_m, 2.0 * vehicle.rear.stiffness_N_per_m
+    cf, cr = 2.0 * vehicle.front.damping_Ns_per_m, 2.0 * vehicle.rear.damping_Ns_per_m
+    _, b = state_space(vehicle)
+    B = np.zeros((4, 5))
+    B[:, 0] = b
+    B[2, 1:] = np.array([kf, kr, cf, cr]) / m
+    B[3, 1:] = np.array([-lf * kf, lr * kr, -lf * cf, lr * cr]) / iyy
+    return B
+
+
+def axle_road_heights(route, s_m: np.ndarray, vehicle: Vehicle, contact_length_m: float,
+                      envelope: str = "tandem", track_m: float = 1.6):
+    """The enveloped road height under the front and rear axle (the mean of the wheel tracks
+    at +-``track_m``/2) with the CG at route distance ``s_m``: ``(u_f, u_r)`` [m]; zero on a
+    smooth route. The centre line's own height is not an input (its long waves are the
+    grade, taken as the weight's share along it)."""
+    from mjroll.road.roughness import effective_profiles
+
+    srf = route.surface
+    if srf is None:
+        z = np.zeros_like(s_m)
+        return z, z
+    h, _ = effective_profiles(srf, contact_length_m, envelope)
+    v = srf.v_m
+    track = np.zeros(h.shape[0])
+    for side in (-0.5 * track_m, 0.5 * track_m):
+        if v.size == 1:
+            track += 0.5 * h[:, 0]
+            continue
+        k = int(np.clip(np.searchsorted(v, side) - 1, 0, v.size - 2))
+        w = float(np.clip((side - v[k]) / (v[k + 1] - v[k]), 0.0, 1.0))
+        track += 0.5 * ((1.0 - w) * h[:, k] + w * h[:, k + 1])
+    grid = srf.s_m
+    return (np.interp(s_m + vehicle.lf_m, grid, track),
+            np.interp(s_m - vehicle.lr_m, grid, track))
+
+
+def route_response(t, x, ff, fr, cycle, route, vehicle: Vehicle, *, contact_length_m=None,
+                   envelope: str = "tandem"):
+    """The half-car on a route's grade and roughness: the response to the road inputs
+    (:func:`road_input_matrix`) added to the trace's (the system is linear), the axle loads
+    with the road and ``cos(gamma)`` of the weight, and the energies the road adds.
+
+    The inputs are sampled every :data:`ROAD_STEP_S` along the trace (the CG at the trace's
+    distance; the road rates from the enveloped profile's slope times the speed) and held
+    first-order between samples (exact discretisation by one matrix exponential); the
+    response is interpolated onto the output grid ``t``. Returns ``(x, ff, fr, extra)`` with
+    ``extra``: ``suspension_damping_J`` (the axle dampers' dissipation, on the fine grid),
+    ``grade_potential_J`` (``m g`` times the route's rise).
+    """
+    from scipy.signal import StateSpace, lsim
+
+    A, _ = state_space(vehicle)
+    B = road_input_matrix(vehicle)
+    t0, t1 = float(cycle.time_s[0]), float(cycle.time_s[-1])
+    n = max(2, int(math.ceil((t1 - t0) / ROAD_STEP_S)) + 1)
+    tf = np.linspace(t0, t1, n)
+    s = np.asarray(cycle.distance_at(tf), dtype=float)
+    vf = np.interp(tf, cycle.time_s, cycle.speed_mps)
+    g = route.grade_at(s)
+    gam = np.arctan(g)
+    if contact_length_m is None:
+        contact_length_m = 0.2
+    u_f, u_r = axle_road_heights(route, s, vehicle, float(contact_length_m), envelope)
+    ds = np.gradient(s)
+    safe = np.where(np.abs(ds) > 1e-9, ds, 1.0)
+    du_f = np.where(np.abs(ds) > 1e-9, np.gradient(u_f) / safe, 0.0) * vf
+    du_r = np.where(np.abs(ds) > 1e-9, np.gradient(u_r) / safe, 0.0) * vf
+    U = np.column_stack((GRAVITY_MPS2 * np.sin(gam), u_f, u_r, du_f, du_r))
+    _, _, dx = lsim(StateSpace(A, B, np.eye(4), np.zeros((4, 5))), U, tf - t0, interp=True)
+    dx = np.asarray(dx).reshape(n, 4)
+    # the trace's own response on the fine grid, for the dampers' dissipation
+    xt = np.column_stack([np.interp(tf, t, x[:, k]) for k in range(4)]) + dx
+    lf, lr = vehicle.lf_m, vehicle.lr_m
+    cf, cr = 2.0 * vehicle.front.damping_Ns_per_m, 2.0 * vehicle.rear.damping_Ns_per_m
+    rel_f = xt[:, 2] - lf * xt[:, 3] - du_f
+    rel_r = xt[:, 2] + lr * xt[:, 3] - du_r
+    damping = trapezoid(cf * rel_f ** 2 + cr * rel_r ** 2, tf)
+    # onto the output grid
+    dxo = np.column_stack([np.interp(t, tf, dx[:, k]) for k in range(4)])
+    x2 = x + dxo
+    so = np.asarray(cycle.distance_at(t), dtype=float)
+    cos_g = 1.0 / np.sqrt(1.0 + route.grade_at(so) ** 2)
+    uo_f, uo_r = (np.interp(t, tf, u) for u in (u_f, u_r))
+    duo_f, duo_r = (np.interp(t, tf, u) for u in (du_f, du_r))
+    kf, kr = 2.0 * vehicle.front.stiffness_N_per_m, 2.0 * vehicle.rear.stiffness_N_per_m
+    f0, r0 = vehicle.static_axle_loads_N()
+    ff2, fr2 = axle_loads_N(x2, vehicle)
+    ff2 = ff2 + f0 * (cos_g - 1.0) + kf * uo_f + cf * duo_f
+    fr2 = fr2 + r0 * (cos_g - 1.0) + kr * uo_r + cr * duo_r
+    rise = float(route.centre_z_at(np.array([s[-1]]))[0] - route.centre_z_at(np.array([s[0]]))[0])
+    extra = {"suspension_damping_J": float(damping),
+             "grade_potential_J": float(vehicle.mass_kg * GRAVITY_MPS2 * rise),
+             "route": route.name, "route_length_m": route.length_m,
+             "route_surface": route.surface.source if route.surface is not None else "smooth",
+             "road_step_s": ROAD_STEP_S}
+    return x2, ff2, fr2, extra
+
+
 # --- the vehicle model of mjroll.run --------------------------------------------------------
 def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
              options: Mapping[str, Any] | None = None):
@@ -252,10 +367,17 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
     from mjroll.run import ModelResult, evaluate_tyre, wheel_columns
 
     options = dict(options or {})
-    rate = float(options.get("rate_hz") or DEFAULT_RATE_HZ)
+    route = options.get("route")
+    rough = route is not None and route.surface is not None
+    rate = float(options.get("rate_hz") or (ROUGH_RATE_HZ if rough else DEFAULT_RATE_HZ))
     t, x, accel = simulate_states(cycle.time_s, cycle.speed_mps, vehicle, rate)
     v = np.interp(t, cycle.time_s, cycle.speed_mps)
     ff, fr = axle_loads_N(x, vehicle)
+    road_extra = {}
+    if route is not None:
+        x, ff, fr, road_extra = route_response(t, x, ff, fr, cycle, route, vehicle,
+                                               contact_length_m=options.get("contact_length_m"),
+                                               envelope=options.get("envelope") or "tandem")
     n = t.size
     validity = check_states(t, {"front": 0.5 * ff, "rear": 0.5 * fr}, x[:, 1], model="half-car",
                             allow=bool(options.get("allow_infeasible")))
@@ -361,6 +483,7 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         "fz_front_max_N": float(ff.max()), "fz_front_min_N": float(ff.min()),
         "fz_rear_max_N": float(fr.max()), "fz_rear_min_N": float(fr.min()),
     }
+    extra.update(road_extra)
     if tser is not None:
         from mjroll.tyre.thermal import heat_balance
 
