@@ -374,3 +374,15 @@ def test_cli_halfcar_drives_a_straight_rough_crg(tmp_path, short_cycle, capsys):
     s = json.loads(capsys.readouterr().out)
     assert s["route"] == "iso8608_class_c_400m" and s["suspension_damping_J"] > 0.0
     assert s["sample_rate_hz"] == 100.0
+
+
+def test_cli_route_rerun_draws_the_road_and_the_path(tmp_path, short_cycle, capsys):
+    pytest.importorskip("rerun")
+    from rerun.chunk import RrdReader
+
+    rrd = tmp_path / "r.rrd"
+    rc = main(["run", str(_route_csv(tmp_path)), "--cycle", str(short_cycle), "--out",
+               str(tmp_path / "o"), "--json", "--quiet", "--rerun", str(rrd)])
+    assert rc == 0
+    entities = {ch.entity_path for ch in RrdReader(rrd).stream()}
+    assert {"/world/road", "/world/path", "/world/chassis"} <= entities

@@ -652,7 +652,7 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
                conventional_loss_power_W: np.ndarray | None = None,
                exaggerate: float = 1.0,
                force_scale_m_per_N: float = DEFAULT_FORCE_SCALE_M_PER_N,
-               title: str | None = None) -> RecordStats:
+               title: str | None = None, route=None) -> RecordStats:
     """Write a Rerun recording of a run to ``path`` (atomically) and return what it holds.
 
     Parameters
@@ -670,6 +670,9 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
     exaggerate : factor on toe and camber in the 3D drawing (>= 1 typically; 1 = true).
     force_scale_m_per_N : arrow length per newton of tyre force [m/N].
     title : recording name shown in the viewer.
+    route : the :class:`mjroll.road.Route` the run drove (issue 15): the road is drawn as the
+        route's edges and centre line in the world frame (``/world/road``, static) and the
+        car's path as ``/world/path``, instead of the moving piece of straight road.
     """
     import rerun as rr
 
@@ -721,7 +724,7 @@ def record_run(path: str | os.PathLike, timeseries, *, frames: Frames | None = N
                              strict=True)
             entities.append(entity)
         if frames is not None and len(frames):
-            entities += _send_scene(rec, frames, ts, exaggerate, force_scale_m_per_N)
+            entities += _send_scene(rec, frames, ts, exaggerate, force_scale_m_per_N, route)
         rec.flush()
         rec.disconnect()
         size = os.path.getsize(tmp)
@@ -745,7 +748,8 @@ def _changed_rows(*arrays: np.ndarray) -> np.ndarray:
     return np.flatnonzero(diff)
 
 
-def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float) -> list[str]:
+def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float,
+                route=None) -> list[str]:
     import rerun as rr
     from rerun._baseclasses import ComponentColumn
 
@@ -852,6 +856,10 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float) -> l
                          vectors=f_c[keep].reshape(-1, 3)).partition(np.full(len(keep), 4)))
     entities.append(ent)
 
+    if route is not None:
+        entities += _send_route(rec, route, x_c)
+        return entities
+
     # Road: a 16 m piece of road (edges, centre dashes every 4 m) that jumps forward by one
     # dash period when the car has driven one; the dashes land where the previous ones
     # were, so the road looks fixed and endless, while the scene stays a car's size (the
@@ -874,6 +882,36 @@ def _send_scene(rec, fr: Frames, ts, exaggerate: float, force_scale: float) -> l
     return entities
 
 
+#: Station spacing of a route's drawing, m, and the most points per strip.
+ROUTE_DRAW_STEP_M = 2.0
+ROUTE_DRAW_MAX_POINTS = 20000
+
+
+def _send_route(rec, route, chassis_pos_m: np.ndarray) -> list[str]:
+    """A route's road (edges and centre line, the smooth surface with its grade and bank)
+    and the path the chassis drove, static, in the world frame (float32 keeps 0.5 mm at
+    5 km from the origin)."""
+    import rerun as rr
+
+    step = max(ROUTE_DRAW_STEP_M, route.length_m / ROUTE_DRAW_MAX_POINTS)
+    s = np.append(np.arange(0.0, route.length_m, step), route.length_m)
+    strips = []
+    for lat in (-ROAD_HALF_WIDTH_M, 0.0, ROAD_HALF_WIDTH_M):
+        x, y = route.xy_at(s)
+        th = route.heading_at(s)
+        px, py = x - lat * np.sin(th), y + lat * np.cos(th)
+        z = route.centre_z_at(s) + route.bank_at(s) * lat
+        strips.append(np.column_stack((px, py, z)).astype(np.float32))
+    rec.log("world/road", rr.LineStrips3D(strips, colors=[(60, 60, 60), (200, 200, 60),
+                                                          (60, 60, 60)], radii=0.03),
+            static=True)
+    path = np.asarray(chassis_pos_m, float)
+    k = max(1, len(path) // ROUTE_DRAW_MAX_POINTS)
+    rec.log("world/path", rr.LineStrips3D([path[::k].astype(np.float32)],
+                                          colors=[(31, 119, 180)], radii=0.02), static=True)
+    return ["world/road", "world/path"]
+
+
 def record_from_result(path: str | os.PathLike, result, *, frames: Frames | None = None,
                        rate_hz: float = DEFAULT_RATE_HZ, exaggerate: float = 1.0) -> RecordStats:
     """Record a finished run (:class:`mjroll.run.RunResult`: ``summary``, ``timeseries``,
@@ -888,7 +926,8 @@ def record_from_result(path: str | os.PathLike, result, *, frames: Frames | None
     if frames is None or len(frames) == 0:
         frames = halfcar_frames(ts, getattr(result, "vehicle", None), rate_hz)
     title = " ".join(str(summary[k]) for k in ("cycle", "model") if k in summary) or None
-    return record_run(path, ts, frames=frames, exaggerate=exaggerate, title=title)
+    return record_run(path, ts, frames=frames, exaggerate=exaggerate, title=title,
+                      route=getattr(result, "route", None))
 
 
 __all__ = [

@@ -105,6 +105,7 @@ class RunResult:
     summary: dict
     timeseries: Any
     vehicle: Vehicle | None = None
+    route: Any = None       # the mjroll.road.Route a route run drove (issue 15)
 
 
 # --- helpers -------------------------------------------------------------------------------
@@ -632,4 +633,5 @@ def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
     s.setdefault("route", rt.name)
     s.setdefault("route_source", rt.source)
     s.setdefault("route_length_m", rt.length_m)
+    res.route = rt
     return res
