@@ -94,6 +94,10 @@ class SimOptions:
         (docs/roads.md, "Energy by mechanism"). :func:`simulate` sets
         :data:`ROUTE_SOLVER_TOLERANCE` for a route and keeps the model's on the flat road
         (whose results stay those of earlier releases).
+    solver : the constraint solver for the run, ``"CG"``, ``"NEWTON"`` or ``"PGS"`` (None
+        keeps the model's CG). :func:`simulate` takes :data:`ROUTE_SOLVER` on a route: on a
+        rough road CG needs twice its flat-road iterations (19.5 against 9.7 per step on
+        class C), Newton one (``benchmarks/bench_route.py``, docs/roads.md).
     """
 
     timestep_s: float | None = None
@@ -115,6 +119,7 @@ class SimOptions:
     check_validity: bool = True
     max_pitch_rad: float = math.radians(MAX_PITCH_DEG)
     solver_tolerance: float | None = None
+    solver: str | None = None
 
     def __post_init__(self):
         for name in ("output_rate_hz", "control_rate_hz", "loop_closure_bound_m",
@@ -287,8 +292,14 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     """
     opt = options or SimOptions()
     saved_opt = (float(model.opt.timestep), int(model.opt.integrator),
-                 int(model.opt.disableflags), float(model.opt.tolerance))
+                 int(model.opt.disableflags), float(model.opt.tolerance), int(model.opt.solver))
     try:
+        if opt.solver is not None:
+            try:
+                model.opt.solver = getattr(mujoco.mjtSolver, f"mjSOL_{opt.solver.upper()}")
+            except AttributeError:
+                raise InputError(f"unknown solver {opt.solver!r} (CG, NEWTON, PGS)",
+                                 source="solver") from None
         if opt.timestep_s is not None:
             model.opt.timestep = opt.timestep_s
         if opt.solver_tolerance is not None:
@@ -306,7 +317,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                          road, road_start_s_m)
     finally:
         (model.opt.timestep, model.opt.integrator, model.opt.disableflags,
-         model.opt.tolerance) = saved_opt
+         model.opt.tolerance, model.opt.solver) = saved_opt
 
 
 def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, progress,
@@ -880,6 +891,8 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
                     steering_rate_hz=float(options.get("steering_rate_hz") or 50.0),
                     solver_tolerance=(ROUTE_SOLVER_TOLERANCE if options.get("route") is not None
                                       else None),
+                    solver=options.get("solver") or (ROUTE_SOLVER if options.get("route")
+                                                     is not None else None),
                     tyre_eval_every=int(options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)))
     sampler = options.get("frame_sampler")
     if sampler is not None:
@@ -971,6 +984,9 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
 #: The constraint solver's tolerance on a route (SimOptions.solver_tolerance): the flat road
 #: keeps the MJCF's 1e-10, whose results earlier releases reported.
 ROUTE_SOLVER_TOLERANCE = 1e-11
+#: The constraint solver on a route (SimOptions.solver): Newton converges in one iteration
+#: per step where CG needs 12 (smooth route) to 20 (ISO class C); the flat road keeps CG.
+ROUTE_SOLVER = "NEWTON"
 
 #: The driver's understeer gradient (PathFollower's feedforward), rad/(m/s^2): the SUV's,
 #: measured on the steady-state circle (tests/test_route_run.py, docs/roads.md "Driving a
