@@ -111,14 +111,18 @@ def main() -> int:
            for c in ("A", "B", "C")]
     iri = np.array([p[0] for p in pts])
     dw = np.array([p[1] for p in pts])
-    slope = float(np.sum(iri * dw) / np.sum(iri * iri))   # through the smooth road's 0
+    # the dissipated power goes with the profile's variance, IRI^2 (ISO 8608, w = 2): fit
+    # dW = a IRI^2 through the smooth road's 0, and quote the marginal effect d(dW)/dIRI
+    a = float(np.sum(iri ** 2 * dw) / np.sum(iri ** 4))
     print("roughness: drive work against the smooth straight route")
     for c, (i, d, td) in zip("ABC", pts):
         print(f"  class {c}: IRI {i:.2f} m/km, drive work {d:+.2f} % (tyres and dampers "
-              f"{td:+.2f} % of the drive work)")
-    print(f"  {slope:+.2f} % drive work per m/km IRI (least squares through 0); NCHRP 720: "
+              f"{td:+.2f} % of the drive work); {d / i:+.2f} % per m/km")
+    print(f"  fit dW = {a:.4f} % (IRI / m/km)^2 (least squares, through 0; worst point "
+          f"{np.max(np.abs(a * iri ** 2 - dw)):.2f} points): marginal +{2 * a * 2:.2f} % per "
+          f"m/km at IRI 2, +{2 * a * 4:.2f} % at 4, +{2 * a * 8:.2f} % at 8 m/km; NCHRP 720: "
           "about +2 % fuel per m/km for passenger cars")
-    out = {"trace": cyc.name, "cases": rows, "roughness_pct_per_iri": slope,
+    out = {"trace": cyc.name, "cases": rows, "roughness_pct_per_iri2": a,
            "roughness_points": pts}
     if args.json:
         with open(args.json, "w") as f:

@@ -75,6 +75,10 @@ def test_steady_circle_understeers(circle_run):
     delta = math.radians(w["steering_wheel_angle_deg"].mean()) / hp.STEERING_RATIO
     ackermann = hp.WHEELBASE_M / R
     assert delta > ackermann * 1.05
+    # the driver's feedforward is this car's understeer gradient (sim's constant)
+    from mjroll.multibody.sim import UNDERSTEER_GRADIENT_RAD_PER_MPS2 as K
+
+    assert (delta - ackermann) / (v * v / R) == pytest.approx(K, rel=0.1)
     af = abs(w["slip_angle_FL_deg"].mean() + w["slip_angle_FR_deg"].mean()) / 2
     ar = abs(w["slip_angle_RL_deg"].mean() + w["slip_angle_RR_deg"].mean()) / 2
     assert af > ar
@@ -115,9 +119,11 @@ def test_grade_force_and_load_shares_are_the_closed_form():
 def test_bank_side_force_and_load_transfer():
     """On a straight road with 10 % cross slope (left edge up) the tyres hold the weight's
     share across it (sum F_y / sum F_z = tan phi) and the downhill (right) wheels carry the
-    moment of that share about the road: sum (F_L - F_R) t / 2 = -h tan(phi) sum F_z for a
-    rigid car; the suspension's roll and the tyres' deflection move the mass downhill and
-    add to it (measured: 8 %, rigid or compliant suspension alike)."""
+    moment of that share about the road: sum (F_L - F_R) t / 2 = (-h tan(phi) + y_c) sum F_z
+    with y_c the CoM's lateral place over the axles' mid-line. Measured: 8.7 % above
+    -h tan(phi), rigid or compliant suspension alike; the CoM's measured shift downhill
+    (1.4 mm) explains 2.8 points, the rest is not yet explained (docs/roads.md): the bound
+    below holds the figure as it is."""
     b = 0.10
     r, w, fz, n = _straight(bank=[b, b])
     fy = sum(w[f"lateral_force_{c}_N"].mean() for c in CORNERS)
@@ -125,7 +131,7 @@ def test_bank_side_force_and_load_transfer():
     h = r.summary["com_height_m"]
     moment = ((fz["FL"] - fz["FR"]) * hp.TRACK_FRONT_M / 2
               + (fz["RL"] - fz["RR"]) * hp.TRACK_REAR_M / 2) / n
-    assert -moment / (h * b) == pytest.approx(1.05, abs=0.05)
+    assert -moment / (h * b) == pytest.approx(1.087, abs=0.01)
     assert abs(w["lateral_offset_m"]).max() < 0.15
 
 
