@@ -89,8 +89,8 @@ class SimOptions:
     solver_tolerance : the constraint solver's tolerance for the run (None keeps the
         model's). The CG solver stops when its cost improves by less than this; at the
         MJCF's 1e-10 it may stop with a few newtons of constraint force unresolved, which
-        do work the audit cannot see: steady cornering at 2.25 m/s^2 leaves 0.07 % of the
-        drive work unexplained at 1e-10 and 0.003 % at 1e-11, at no measurable cost
+        do work the audit cannot see: steady cornering at 2.4 m/s^2 leaves 0.04 % of the
+        drive work unexplained at 1e-10 and 0.001 % at 1e-11, at no measurable cost
         (docs/roads.md, "Energy by mechanism"). :func:`simulate` sets
         :data:`ROUTE_SOLVER_TOLERANCE` for a route and keeps the model's on the flat road
         (whose results stay those of earlier releases).
