@@ -116,18 +116,64 @@ def test_grade_force_and_load_shares_are_the_closed_form():
     assert abs(mech["residual_J"]) < 5e-4 * m["drive_work_J"]
 
 
+class _ContactSampler:
+    """A frame sampler (the run's hook) that keeps, at its last sample, each wheel's contact
+    point as the tyre element places it (wheel centre + h d, d in the wheel plane towards the
+    road plane), the element's force, and the car's centre of mass."""
+
+    def __init__(self, normal):
+        self.next_time_s = 0.0
+        self.n = np.asarray(normal, float)
+
+    def bind(self, model, **_):
+        from mjroll.multibody.sim import find_vehicle_parts
+
+        self.model = model
+        _, self.wheels = find_vehicle_parts(model)
+
+    def sample(self, data, t, **_):
+        m, n = self.model, self.n
+        self.com = (m.body_mass[:, None] * data.xipos).sum(0) / m.body_mass.sum()
+        self.rows = []
+        for _, w, j in self.wheels:
+            c, s = data.xanchor[j].copy(), data.xaxis[j].copy()
+            d = -(n - (n @ s) * s)
+            d /= np.linalg.norm(d)
+            p = c + (c @ n) / -(d @ n) * d       # the road plane passes through the origin
+            self.rows.append((p, data.xfrc_applied[w, :3].copy(), math.asin(s @ n)))
+        self.next_time_s = t + 0.5
+
+
 def test_bank_side_force_and_load_transfer():
     """On a straight road with 10 % cross slope (left edge up) the tyres hold the weight's
-    share across it (sum F_y / sum F_z = tan phi) and the downhill (right) wheels carry the
-    moment of that share about the road: sum (F_L - F_R) t / 2 = (-h tan(phi) + y_c) sum F_z
-    with y_c the CoM's lateral place over the axles' mid-line. Measured: 8.7 % above
-    -h tan(phi), rigid or compliant suspension alike; the CoM's measured shift downhill
-    (1.4 mm) explains 2.8 points, the rest is not yet explained (docs/roads.md): the bound
-    below holds the figure as it is."""
+    share across it (sum F_y / sum F_z = tan phi); the moments about the centre of mass
+    balance with the contact points where the element puts them; and the downhill (right)
+    wheels carry the moment of the weight's share, sum (F_L - F_R) t / 2 = -h tan(phi)
+    sum F_z for a rigid car, here 8.7 % more: the CoM sits 1.4 mm downhill of the axles'
+    mid-line (2.6 points) and the wheels lean 0.45-0.5 deg downhill against the road (the
+    tyres' deflection and the suspension's roll), which puts the contacts 2.5-3 mm uphill of
+    the wheel centres (0.35 m sin 0.5 deg; 5.5 points)."""
     b = 0.10
-    r, w, fz, n = _straight(bank=[b, b])
+    phi = math.atan(b)
+    nrm = np.array([0.0, -math.sin(phi), math.cos(phi)])
+    lat = np.array([0.0, math.cos(phi), math.sin(phi)])
+    smp = _ContactSampler(nrm)
+    rt = route_from_rows("straight", [0, 400], bank=[b, b])
+    cyc = Cycle("c", np.array([0.0, 1.0, 7.0, 13.0]), np.array([0.0, 0.0, 10.0, 10.0]))
+    r = run_cycle(cyc, "multibody", options={"settle_s": 0.5, "route": rt,
+                                             "frame_sampler": smp})
+    w = _steady(r, 10.5)
+    fz = {c: w[f"fz_{c}_N"].mean() for c in CORNERS}
+    n = sum(fz.values())
     fy = sum(w[f"lateral_force_{c}_N"].mean() for c in CORNERS)
     assert fy / n == pytest.approx(b, rel=0.005)
+    # the roll moment about the CoM of the element's forces at its contact points: zero
+    roll = sum((p - smp.com) @ lat * (f @ nrm) - (p - smp.com) @ nrm * (f @ lat)
+               for p, f, _ in smp.rows)
+    lever = sum(abs((p - smp.com) @ nrm * (f @ lat)) for p, f, _ in smp.rows)
+    assert abs(roll) < 2e-3 * lever
+    tilt = [math.degrees(t) for _, _, t in smp.rows]
+    assert 0.3 < min(tilt) and max(tilt) < 0.7          # all four lean downhill
     h = r.summary["com_height_m"]
     moment = ((fz["FL"] - fz["FR"]) * hp.TRACK_FRONT_M / 2
               + (fz["RL"] - fz["RR"]) * hp.TRACK_REAR_M / 2) / n
