@@ -426,6 +426,8 @@ def test_cli_halfcar_drives_a_straight_rough_crg(tmp_path, short_cycle, capsys):
     s = json.loads(capsys.readouterr().out)
     assert s["route"] == "iso8608_class_c_400m" and s["suspension_damping_J"] > 0.0
     assert s["sample_rate_hz"] == 100.0
+    ts = pd.read_parquet(tmp_path / "o" / "timeseries.parquet")
+    assert ts["road_z_front_m"].std() > 1e-3 and ts["route_s_m"].iloc[-1] > 30.0
 
 
 def test_cli_route_rerun_draws_the_road_and_the_path(tmp_path, short_cycle, capsys):

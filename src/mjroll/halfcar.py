@@ -295,7 +295,9 @@ def route_response(t, x, ff, fr, cycle, route, vehicle: Vehicle, *, contact_leng
     first-order between samples (exact discretisation by one matrix exponential); the
     response is interpolated onto the output grid ``t``. Returns ``(x, ff, fr, extra)`` with
     ``extra``: ``suspension_damping_J`` (the axle dampers' dissipation, on the fine grid),
-    ``grade_potential_J`` (``m g`` times the route's rise).
+    ``grade_potential_J`` (``m g`` times the route's rise) and ``columns`` (time-series
+    columns on ``t``: ``route_s_m``, ``route_grade_pct``, ``road_z_front_m``,
+    ``road_z_rear_m``, the enveloped road height under each axle).
     """
     from scipy.signal import StateSpace, lsim
 
@@ -342,7 +344,9 @@ def route_response(t, x, ff, fr, cycle, route, vehicle: Vehicle, *, contact_leng
              "grade_potential_J": float(vehicle.mass_kg * GRAVITY_MPS2 * rise),
              "route": route.name, "route_length_m": route.length_m,
              "route_surface": route.surface.source if route.surface is not None else "smooth",
-             "road_step_s": ROAD_STEP_S}
+             "road_step_s": ROAD_STEP_S,
+             "columns": {"route_s_m": so, "route_grade_pct": 100.0 * route.grade_at(so),
+                         "road_z_front_m": uo_f, "road_z_rear_m": uo_r}}
     return x2, ff2, fr2, extra
 
 
@@ -449,6 +453,7 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         "pitch_rate_radps": x[:, 3], "heave_rate_mps": x[:, 2],
         "fz_front_N": ff, "fz_rear_N": fr,
     }
+    cols.update(road_extra.pop("columns", {}))
     for kind, flags in validity.flags.items():
         cols[f"infeasible_{kind}"] = flags
     for i, c in enumerate(CORNERS):
