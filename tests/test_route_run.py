@@ -85,22 +85,52 @@ def test_steady_circle_understeers(circle_run):
 
 
 # --- grade and bank -----------------------------------------------------------------------
-def _straight(**kw):
-    rt = route_from_rows("straight", [0, 400], **kw)
+class _AxleSampler:
+    """A frame sampler that keeps, at its last sample, the front and rear axle's wheel
+    centres ahead of the car's centre of mass along the road (grade ``g``) and the CoM's
+    height above the road plane through the origin."""
+
+    def __init__(self, g):
+        gam = math.atan(g)
+        self.t = np.array([math.cos(gam), 0.0, math.sin(gam)])
+        self.n = np.array([-math.sin(gam), 0.0, math.cos(gam)])
+        self.next_time_s = 0.0
+
+    def bind(self, model, **_):
+        from mjroll.multibody.sim import find_vehicle_parts
+
+        self.model = model
+        _, self.wheels = find_vehicle_parts(model)
+
+    def sample(self, data, t, **_):
+        m = self.model
+        c = (m.body_mass[:, None] * data.xipos).sum(0) / m.body_mass.sum()
+        x = [(data.xanchor[j] - c) @ self.t for _, _, j in self.wheels]
+        self.front_m, self.rear_m, self.h_m = np.mean(x[:2]), -np.mean(x[2:]), c @ self.n
+        self.next_time_s = t + 0.5
+
+
+def _straight(g=0.0, **kw):
+    smp = _AxleSampler(g)
+    rt = route_from_rows("straight", [0, 400], grade=[g, g], **kw)
     cyc = Cycle("c", np.array([0.0, 1.0, 7.0, 13.0]), np.array([0.0, 0.0, 10.0, 10.0]))
-    r = run_cycle(cyc, "multibody", options={"settle_s": 0.5, "route": rt})
+    r = run_cycle(cyc, "multibody", options={"settle_s": 0.5, "route": rt,
+                                             "frame_sampler": smp})
     w = _steady(r, 10.5)
     fz = {c: w[f"fz_{c}_N"].mean() for c in CORNERS}
-    return r, w, fz, sum(fz.values())
+    return r, w, fz, sum(fz.values()), smp
 
 
 def test_grade_force_and_load_shares_are_the_closed_form():
     """On a 6 % climb at constant speed the tyres' longitudinal forces carry the weight's
     share along the road (sum F_x / sum F_z = tan gamma) and the front axle loses
-    h tan(gamma) / L of the load; the audit books the climb as potential energy."""
+    h tan(gamma) / L of the load (within 5 %; 2.7 % more, because the body pitches and its
+    CoM moves 0.8 mm rearwards over the axles: with the measured axle positions and CoM
+    height the share is the rigid body's to 1e-4); the audit books the climb as potential
+    energy."""
     g = 0.06
-    r0, _, fz0, n0 = _straight()
-    r, w, fz, n = _straight(grade=[g, g])
+    r0, _, fz0, n0, a0 = _straight()
+    r, w, fz, n, a = _straight(g)
     fx = sum(w[f"longitudinal_force_{c}_N"].mean() for c in CORNERS)
     assert fx / n == pytest.approx(g, rel=0.005)
     assert n / n0 == pytest.approx(1.0 / math.sqrt(1.0 + g * g), rel=1e-3)
@@ -108,6 +138,11 @@ def test_grade_force_and_load_shares_are_the_closed_form():
     share0 = (fz0["FL"] + fz0["FR"]) / n0
     share = (fz["FL"] + fz["FR"]) / n
     assert share - share0 == pytest.approx(-h * g / hp.WHEELBASE_M, rel=0.05)
+    # moments about the rear contacts with the measured geometry; the rolling moments' share
+    # (the same on the flat) from the flat run
+    rolling = share0 - a0.rear_m / (a0.front_m + a0.rear_m)
+    expect = (a.rear_m - a.h_m * g) / (a.front_m + a.rear_m) + rolling
+    assert share == pytest.approx(expect, abs=1e-4)
     # the grade mechanism: m g dz over the distance driven (within the body's heave)
     m = r.summary["energy_audit_J"]
     mech = r.summary["energy_by_mechanism_J"]
