@@ -251,13 +251,14 @@ def _probe(tmp_path, interpreted):
 @pytest.mark.skipif(compiled.INTERPRETED, reason="the compiled path is off here")
 def test_route_run_compiled_equals_interpreted(tmp_path):
     """A short curved, graded, banked, class B route: the compiled kernels (road_query in
-    numba on arrays) and the interpreted reference (plain Python on lists) agree."""
+    numba on arrays) and the interpreted reference (plain Python on lists) agree bit for
+    bit."""
     comp, t1 = _probe(tmp_path, False)
     interp, t2 = _probe(tmp_path, True)
     assert "compiled" in t1 and "interpreted" in t2
     assert comp.keys() == interp.keys()
     for k in comp:
-        np.testing.assert_allclose(interp[k], comp[k], rtol=1e-9, atol=1e-9, err_msg=k)
+        np.testing.assert_array_equal(interp[k], comp[k], err_msg=k)
     assert comp["rolling_loss_J"][0] > 0.0
     assert abs(comp["road_z_FL_m"]).max() > 1e-3        # the road under the wheel moved
 
