@@ -476,3 +476,20 @@ def test_cli_route_rerun_draws_the_road_and_the_path(tmp_path, short_cycle, caps
     assert rc == 0
     entities = {ch.entity_path for ch in RrdReader(rrd).stream()}
     assert {"/world/road", "/world/path", "/world/chassis"} <= entities
+
+
+def test_cornering_drag_is_the_side_force_times_the_slip_velocity(circle_run):
+    """The lateral-slip mechanism of the circle run against the time series: per wheel
+    |F_y| V tan|alpha| (the side force times the contact's lateral slip velocity),
+    integrated over the run, is all of it but the aligning moments' work against the yaw of
+    the wheels (M_z r, which the time series does not carry): 4.4 % here, about 60 N m a
+    wheel at 0.2 rad/s."""
+    R, v, r = circle_run
+    ts = r.timeseries
+    t = ts["time_s"].to_numpy()
+    p = sum(np.abs(ts[f"lateral_force_{c}_N"].to_numpy()) * ts["speed_mps"].to_numpy()
+            * np.tan(np.radians(np.abs(ts[f"slip_angle_{c}_deg"].to_numpy())))
+            for c in CORNERS)
+    lat = r.summary["energy_by_mechanism_J"]["lateral_slip_J"]
+    assert 0.93 < np.trapezoid(p, t) / lat < 0.99
+    assert lat > 0.2 * r.summary["energy_by_mechanism_J"]["rolling_resistance_J"]
