@@ -354,6 +354,7 @@ def _gpx_without(tmp_path, tag):
     ("gpx_time", "point"),
     ("gpx_ele", "point"),
     ("crg", "REFERENCE_LINE_INCREMENT"),
+    ("crg_kd", "KD_Definition"),
     ("cycle_flags", "applies to a route"),
 ])
 def test_cli_route_bad_input_exit_2(tmp_path, capsys, case, what):
@@ -368,6 +369,11 @@ def test_cli_route_bad_input_exit_2(tmp_path, capsys, case, what):
         lines = [ln for ln in src.splitlines() if "REFERENCE_LINE_INCREMENT" not in ln]
         p = tmp_path / "bad.crg"
         p.write_text("\n".join(lines) + "\n")
+        argv = ["run", str(p)]
+    elif case == "crg_kd":    # the section of the data channels left out (lines 11-15)
+        lines = (HERE.parent / "roads" / "iso8608_class_c_400m.crg").read_text().splitlines()
+        p = tmp_path / "bad.crg"
+        p.write_text("\n".join(lines[:10] + lines[15:]) + "\n")
         argv = ["run", str(p)]
     else:
         argv = ["run", "nedc", "--roughness", "C"]
