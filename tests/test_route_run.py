@@ -356,6 +356,7 @@ def _gpx_without(tmp_path, tag):
     ("crg", "REFERENCE_LINE_INCREMENT"),
     ("crg_kd", "KD_Definition"),
     ("cycle_flags", "applies to a route"),
+    ("conventional", "conventional model has no road"),
 ])
 def test_cli_route_bad_input_exit_2(tmp_path, capsys, case, what):
     if case == "grip":    # 60 km/h on R = 25 m: 11.1 m/s^2
@@ -375,6 +376,8 @@ def test_cli_route_bad_input_exit_2(tmp_path, capsys, case, what):
         p = tmp_path / "bad.crg"
         p.write_text("\n".join(lines[:10] + lines[15:]) + "\n")
         argv = ["run", str(p)]
+    elif case == "conventional":
+        argv = ["run", "iso-c", "--model", "conventional"]
     else:
         argv = ["run", "nedc", "--roughness", "C"]
     rc = _status(argv + ["--out", str(tmp_path / "o")])

@@ -612,6 +612,12 @@ def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
     rt = prepare_route(route) if not hasattr(route, "curvature_1pm") else route
     opts = dict(options or {})
     key = str(model).lower()
+    if key == "conventional":
+        # The conventional approach is the flat-road, speed-only reference every run already
+        # reports beside its model; run on a route it would silently drop the road.
+        raise InputError("the conventional model has no road (it is the flat-road reference "
+                         "every run reports beside its model); use --model multibody or "
+                         "halfcar on a route", source=rt.source or rt.name)
     if key == "halfcar":
         k = np.abs(rt.curvature_1pm)
         if k.size and float(k.max()) > HALFCAR_MAX_CURVATURE_1PM:
