@@ -34,6 +34,7 @@ COMMANDS = [
     "mjroll.cli.kinematics_cmd",
     "mjroll.cli.kc_cmd",
     "mjroll.cli.compare_cmd",
+    "mjroll.cli.study_cmd",
 ]
 
 
