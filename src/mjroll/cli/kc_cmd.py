@@ -30,6 +30,7 @@ def register(sub) -> None:
 
 def run(args) -> int:
     from mjroll.multibody.kc import kc_report, write_kc
+    from mjroll.output import transaction
     from mjroll.vehicle import load_vehicle
 
     veh = load_vehicle(args.vehicle)
@@ -39,7 +40,8 @@ def run(args) -> int:
         print(f"K&C rig: {suspension} suspension ...", file=sys.stderr, flush=True)
     report = kc_report(suspension, veh.suspension.overrides(),
                        brake_front_share=veh.brake_front_share, driven=veh.driven_axle)
-    paths = write_kc(report, out)
+    with transaction():   # the three files together, or none
+        paths = write_kc(report, out)
     if args.json:
         print(json.dumps({k: v for k, v in report.items() if k != "curves"}, indent=2))
         return 0
