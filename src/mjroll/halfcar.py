@@ -26,6 +26,7 @@ is measured in docs/halfcar.md (below 1e-5 relative at the default 10 Hz).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from typing import Any, Mapping
 
@@ -291,7 +292,9 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         from mjroll.tyre import thermal as tm
 
         t_th = time.perf_counter()
-        p_rr = frr_d * v * np.cos(alpha[pick])
+        p_rr = frr_d * v
+        if np.any(alpha[pick]):
+            p_rr *= np.cos(alpha[pick])          # V_x = V cos(alpha)
         p_oth = loss_d - p_rr
         # the run's own mode and its counterfactual (cold <-> warm) in one pass: they share
         # the grid work; run.mjroll.thermal_outcomes takes the latter from ModelResult.thermal
@@ -300,17 +303,16 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         tser, tcf = tm.integrate_modes(t, p_rr, p_oth, v, fz[pick], [thermal, other],
                                        tm.iso_heat_W(tyre), tyre.pressure_exponent,
                                        full=[True, False])
-        frr_d = frr_d * tser.scale
-        loss_d = loss_d + (tser.scale - 1.0) * p_rr
-        # loss energy of each grid segment, summed over the four wheels, per mode
-        dt_seg = np.diff(t)
-        count = np.bincount(back, minlength=m)[:, None]
-        e_rr = count * 0.5 * (p_rr[:, 1:] + p_rr[:, :-1]) * dt_seg
-        e_oth = np.sum(count * 0.5 * (p_oth[:, 1:] + p_oth[:, :-1]) * dt_seg, axis=0)
+        scale = tser.scale
+        frr_d = frr_d * scale
+        loss_d = scale * p_rr
+        loss_d += p_oth                 # the loss with the rolling part scaled
+        # the loss from the start to a grid sample, summed over the four wheels, per mode
+        count = np.bincount(back, minlength=m)
+        series = {thermal.mode: (tser, True), other.mode: (tcf, True), "off": (tser, False)}
         model_thermal = {
-            "segment_J": {thermal.mode: np.sum(tser.segment_scale * e_rr, axis=0) + e_oth,
-                          other.mode: np.sum(tcf.segment_scale * e_rr, axis=0) + e_oth,
-                          "off": np.sum(e_rr, axis=0) + e_oth},
+            "cumulative_J": functools.partial(tm.cumulative_loss_J, series=series,
+                                              weights=count),
             "extra_by_cause_J": {
                 mode: (float(np.sum(ser.extra_temperature_J[back])),
                        float(np.sum(ser.extra_pressure_J[back])))

@@ -87,9 +87,11 @@ class ModelResult:
     :func:`run_cycle` integrate ``loss_power_W_W`` of the series (trapezoid);
     ``summary``: extra, model-specific summary entries (JSON-serialisable);
     ``thermal``: a model's own thermal counterfactuals, or None (then :func:`run_cycle`
-    estimates them from the time series): ``{"segment_J": {mode: (N-1,) loss energy of each
-    grid segment, summed over the wheels}, "extra_by_cause_J": {mode: (temperature,
-    pressure)}}`` for the modes ``cold``, ``warm``, ``off`` (see :func:`thermal_outcomes`).
+    estimates them from the time series): ``{"cumulative_J": f, "extra_by_cause_J": {mode:
+    (temperature, pressure)}}`` for the modes ``cold``, ``warm``, ``off``, where ``f(index)``
+    returns per mode the loss energy [J] from the start to the series' samples ``index``
+    (an int array), summed over the wheels (see :func:`thermal_outcomes`); optionally
+    ``"state"``, the tyre state entries of the summary.
     """
 
     timeseries: Any
@@ -442,11 +444,11 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         return {"thermal_mode": conditions.mode}
     mode = conditions.mode
     other = "warm" if mode == "cold" else "cold"
-    dt = np.diff(t)
     if precomputed is not None:
-        seg = precomputed["segment_J"]
+        cum = precomputed["cumulative_J"]
         split = dict(precomputed["extra_by_cause_J"])
     else:
+        dt = np.diff(t)
         v = ts["speed_mps"].to_numpy(dtype=float)
         n = t.size
         scale, f_t = np.ones((4, n)), np.ones((4, n))
@@ -478,11 +480,23 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         seg = {mode: np.sum(seg_s * e_rr + e_oth, axis=0),
                other: np.sum(ser.segment_scale * e_rr + e_oth, axis=0),
                "off": np.sum(e_rr + e_oth, axis=0)}
+        cums = {m: np.concatenate(([0.0], np.cumsum(e))) for m, e in seg.items()}
+
+        def cum(index):
+            return {m: c[index] for m, c in cums.items()}
+
         split = {mode: (float(np.sum(extra * share)), float(np.sum(extra * (1.0 - share)))),
                  other: (float(np.sum(ser.extra_temperature_J)),
                          float(np.sum(ser.extra_pressure_J)))}
-    run_series = float(np.sum(seg[mode]))
-    total = {m: loss_J + float(np.sum(e)) - run_series for m, e in seg.items()}
+    phases = [(_phase_key(p.name), p.start_s - cycle.start_s, p.end_s - cycle.start_s)
+              for p in getattr(cycle, "phases", ())]
+    # the phases' first and last segments (a phase's segments start inside it)
+    bounds = np.searchsorted(t[:-1] - t[0], [(a - 1e-9, b - 1e-9) for _, a, b in phases]
+                             ).reshape(-1, 2)
+    # the loss from the start to the end and to the phases' bounds, per mode
+    at = cum(np.concatenate(([t.size - 1], bounds.ravel())))
+    run_series = float(at[mode][0])
+    total = {m: loss_J + float(e[0]) - run_series for m, e in at.items()}
     total[mode] = loss_J
     cold, warm, off = total["cold"], total["warm"], total["off"]
     out = {
@@ -499,17 +513,12 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         "cold_extra_by_cause_J": {"temperature": split["cold"][0], "pressure": split["cold"][1]},
         "warm_extra_by_cause_J": {"temperature": split["warm"][0], "pressure": split["warm"][1]},
     }
-    phases = [(_phase_key(p.name), p.start_s - cycle.start_s, p.end_s - cycle.start_s)
-              for p in getattr(cycle, "phases", ())]
     if phases:
-        seg_t = t[:-1] - t[0]
-        # segments [i0, i1) of each phase (its start time in the phase), by cumulative sums
-        bounds = {k: np.searchsorted(seg_t, (a - 1e-9, b - 1e-9)) for k, a, b in phases}
         for m, key in (("cold", "rolling_loss_cold_by_phase_J"),
                        ("warm", "rolling_loss_warm_by_phase_J"),
                        ("off", "rolling_loss_thermal_off_by_phase_J")):
-            cum = np.concatenate(([0.0], np.cumsum(seg[m])))
-            out[key] = {k: float(cum[i1] - cum[i0]) for k, (i0, i1) in bounds.items()}
+            e = at[m][1:].reshape(-1, 2).tolist()
+            out[key] = {k: e1 - e0 for (k, _, _), (e0, e1) in zip(phases, e)}
         out["cold_start_penalty_by_phase_rel"] = {
             k: (out["rolling_loss_cold_by_phase_J"][k] / w - 1.0 if w else 0.0)
             for k, w in out["rolling_loss_warm_by_phase_J"].items()}

@@ -57,6 +57,7 @@ Equations, parameters and sources: docs/thermal.md.
 from __future__ import annotations
 
 import argparse
+import array
 import functools
 import math
 from dataclasses import asdict, dataclass, replace
@@ -274,7 +275,12 @@ class ThermalParams:
     # regenerate with python -m mjroll.tyre.thermal --calibrate)
     rr_sensitivity_per_K: float = 0.0111831
 
+    # The derived quantities below are computed once per parameter set and kept in the
+    # instance's __dict__ (functools.cached_property: allowed on a frozen dataclass, and
+    # left out of its fields, equality and hash): a run asks for them several times.
     def validate(self) -> None:
+        if self.__dict__.get("_valid"):
+            return
         for name, value in asdict(self).items():
             if not (isinstance(value, (int, float)) and math.isfinite(value)):
                 raise InputError("must be a finite number", source=f"thermal.{name}")
@@ -282,6 +288,7 @@ class ThermalParams:
                 raise InputError("must be > 0", source=f"thermal.{name}")
         if not 0 < self.tread_net_fraction <= 1:
             raise InputError("must be in (0, 1]", source="thermal.tread_net_fraction")
+        self.__dict__["_valid"] = True
 
     # -- derived quantities -------------------------------------------------------------
     @property
@@ -311,11 +318,11 @@ class ThermalParams:
     def rim_area_m2(self) -> float:
         return 2.0 * math.pi * RIM_RADIUS_M * RIM_WIDTH_M
 
-    @property
+    @functools.cached_property
     def convection_beta(self) -> float:
         return float(flat_plate_beta(self.convection_length_m, self.convection_exponent))
 
-    @property
+    @functools.cached_property
     def effusivity_pair(self) -> float:
         e_r = effusivity(self.rubber_conductivity_W_per_mK, self.rubber_density_kg_per_m3,
                          self.tyre_specific_heat_J_per_kgK)
@@ -326,6 +333,10 @@ class ThermalParams:
     def fixed_conductances(self) -> tuple[float, float, float, float, float]:
         """Speed-independent conductances [W/K]: tread conduction, sidewall conduction,
         tyre -> gas, gas -> wheel, and the wheel's exposed h-area factor [m^2]."""
+        return self._fixed_conductances
+
+    @functools.cached_property
+    def _fixed_conductances(self) -> tuple[float, float, float, float, float]:
         k = self.rubber_conductivity_W_per_mK
         g_tc = k * self.tread_area_m2 / self.tread_conduction_m
         g_sc = k * self.side_area_m2 / self.sidewall_conduction_m
@@ -776,75 +787,204 @@ class ThermalSeries:
     first use from the per-step results): ``scale`` (multiplier on the rolling part, held
     on each thermal step), ``temperature_factor``, ``pressure_factor``, ``tread_temp_K``,
     ``gas_temp_K``, ``wheel_temp_K``, ``pressure_Pa`` (linear between the steps),
-    ``segment_scale`` (the multiplier of each grid segment); and per wheel ``loss_J`` (the
+    ``segment_scale`` (the multiplier of each grid segment), :meth:`cumulative_loss_J` (the
+    loss from the start, summed over the wheels; :func:`cumulative_loss_J` for several
+    series at once); and per wheel ``loss_J`` (the
     thermal model's heat input = the loss), ``loss_rolling_base_J`` (the rolling part at
     s = 1), ``extra_temperature_J`` / ``extra_pressure_J`` (the loss beyond s = 1 by cause,
     a log split of s = f_T f_p), ``heat_stored_J``, ``heat_rejected_J``, ``heat_to_road_J``
     (None for a counterfactual integrated with ``full=False``).
     """
 
-    def __init__(self, *, t, k, rows, s_k, ft_k, fp_k, tt, tw, pressure, ambient_K, r_t, r_w,
-                 p_g0, p_slope, loss, base, extra_t, extra_p, stored=None, rejected=None,
-                 to_road=None):
-        self._t, self._k, self._rows = t, k, rows
-        self._s_k, self._ft_k, self._fp_k = s_k, ft_k, fp_k
-        self._tt, self._tw, self._p = tt, tw, pressure       # at the step boundaries
-        self._amb, self._r = ambient_K, (r_t, r_w)
-        self._p_slope, self._p_intercept = p_slope, np.full(len(tt), p_g0)
-        self.loss_J, self.loss_rolling_base_J = loss[rows], base[rows]
-        self.extra_temperature_J, self.extra_pressure_J = extra_t[rows], extra_p[rows]
-        self.heat_stored_J = None if stored is None else stored[rows]
-        self.heat_rejected_J = None if rejected is None else rejected[rows]
-        self.heat_to_road_J = None if to_road is None else to_road[rows]
+    def __init__(self, grid: _Grid, chain: dict):
+        self._grid = grid
+        self._s_k, self._ln_ft = chain["s_k"], chain["ln_ft"]
+        self._tt, self._tw = chain["tt"], chain["tw"]      # at the step boundaries
+        self._amb, self._r = chain["ambient_K"], (chain["r_t"], chain["r_w"])
+        self._p_g0, self._p_slope = chain["p_g0"], chain["p_slope"]
+        rows = grid.rows
+        self.loss_J, self.loss_rolling_base_J = chain["loss"][rows], grid.base[rows]
+        self.extra_temperature_J = chain["extra_t"][rows]
+        self.extra_pressure_J = chain["extra_p"][rows]
+        full = "stored" in chain
+        self.heat_stored_J = chain["stored"][rows] if full else None
+        self.heat_rejected_J = chain["rejected"][rows] if full else None
+        self.heat_to_road_J = chain["to_road"][rows] if full else None
         self._cache: dict = {}
 
-    def _held(self, name, x):
-        if name not in self._cache:
-            k = self._k
-            self._cache[name] = x[:, np.concatenate([k, k[-1:]])][self._rows]
-        return self._cache[name]
+    def _rows(self, x):
+        """Distinct wheels -> the input's rows (no copy when they are the same)."""
+        rows = self._grid.rows
+        return x if self._grid.identity else x[rows]
 
-    def _linear(self, name, x):
-        if name not in self._cache:
-            t, k = self._t, self._k
-            t_b = np.concatenate([t[np.flatnonzero(np.concatenate(([True], k[1:] != k[:-1])))],
-                                  t[-1:]])
-            self._cache[name] = np.stack([np.interp(t, t_b, row) for row in x])[self._rows]
-        return self._cache[name]
+    def _interp(self, values):
+        return self._grid.interp(values)
 
-    scale = property(lambda self: self._held("scale", self._s_k))
-    temperature_factor = property(lambda self: self._held("ft", self._ft_k))
-    pressure_factor = property(lambda self: self._held("fp", self._fp_k))
-    tread_temp_K = property(lambda self: self._amb + self._linear("tt", self._tt))
-    wheel_temp_K = property(lambda self: self._amb + self._linear("tw", self._tw))
+    def _held(self, x):
+        return self._grid.held(x)
+
+    def _gas(self, tt, tw):
+        r_t, r_w = self._r
+        return r_t * tt + r_w * tw
+
+    @property
+    def scale(self):
+        if "scale" not in self._cache:
+            self._cache["scale"] = self._rows(self._held(self._s_k))
+        return self._cache["scale"]
+
+    @property
+    def tread_temp_K(self):
+        return self._rows(self._interp(self._amb + self._tt))
+
+    @property
+    def wheel_temp_K(self):
+        return self._rows(self._interp(self._amb + self._tw))
 
     @property
     def gas_temp_K(self):
-        r_t, r_w = self._r
-        return self._amb + r_t * self._linear("tt", self._tt) + r_w * self._linear("tw", self._tw)
+        return self._rows(self._interp(self._amb + self._gas(self._tt, self._tw)))
 
     @property
     def pressure_Pa(self):
-        # linear in the gas temperature (constant volume): from the same interpolation
-        r_t, r_w = self._r
-        th_g = r_t * self._linear("tt", self._tt) + r_w * self._linear("tw", self._tw)
-        return self._p_intercept[self._rows, None] + self._p_slope * th_g
+        # linear in the gas temperature (constant volume)
+        return self._rows(self._interp(self._p_g0 + self._p_slope
+                                       * self._gas(self._tt, self._tw)))
+
+    @property
+    def temperature_factor(self):
+        return self._rows(self._held(np.exp(self._ln_ft)))
+
+    @property
+    def pressure_factor(self):
+        return self._rows(self._held(self._s_k / np.exp(self._ln_ft)))
 
     @property
     def segment_scale(self):
         if "seg" not in self._cache:
-            self._cache["seg"] = self._s_k[:, self._k][self._rows]
+            self._cache["seg"] = self._rows(np.repeat(self._s_k, self._grid.n_seg, axis=1))
         return self._cache["seg"]
+
+    def cumulative_loss_J(self, index, weights=None, scaled: bool = True) -> np.ndarray:
+        """:func:`cumulative_loss_J` of this series alone."""
+        return cumulative_loss_J(index, {"": (self, scaled)}, weights)[""]
+
+    def columns(self, rows=None, wheels=WHEEL_NAMES) -> dict:
+        """The time-series columns of :func:`series_columns` (``rows[i]``: the input row of
+        wheel i): views of one array per quantity and distinct wheel."""
+        rows = list(range(len(wheels))) if rows is None else rows
+        m = self._tt.shape[0]
+        c = self._amb - ZERO_C_K
+        th_g = self._gas(self._tt, self._tw)
+        # tread and gas [degC] and pressure [kPa] at the step boundaries, then all at once
+        # onto the grid (each is linear in time between the boundaries, as the states are)
+        lin = self._interp(np.concatenate([self._tt + c, th_g + c,
+                                           (self._p_slope / 1e3) * th_g + self._p_g0 / 1e3]))
+        scale = self.scale if self._grid.identity else self._held(self._s_k)
+        out = {}
+        for w, r in zip(wheels, rows):
+            d = self._grid.rows[r]
+            out[f"tread_temp_{w}_degC"] = lin[d]
+            out[f"gas_temp_{w}_degC"] = lin[m + d]
+            out[f"inflation_pressure_{w}_kPa"] = lin[2 * m + d]
+            out[f"rr_scale_{w}"] = scale[d]
+        return out
 
     # the state at the end and the peak, without the grid (per wheel)
     def tread_temp_end_K(self):
-        return self._amb + self._tt[self._rows, -1]
+        return self._amb + self._tt[self._grid.rows, -1]
 
     def tread_temp_max_K(self):
         return self._amb + float(np.max(self._tt))
 
     def pressure_end_Pa(self):
-        return self._p[self._rows, -1]
+        r_t, r_w = self._r
+        rows = self._grid.rows
+        return self._p_g0 + self._p_slope * (r_t * self._tt[rows, -1] + r_w * self._tw[rows, -1])
+
+
+class _Grid:
+    """A grid's thermal intervals and the operations on them that :func:`integrate_modes`
+    needs: the interval sums of the segments' trapezoids (:meth:`sums`), an interval
+    quantity held on the grid (:meth:`held`) or linear between the step boundaries
+    (:meth:`interp`). At a half-car's size (2 x 18 741 samples on FTP-75) an array pass
+    costs about 10 us and a call a few, so each is a few passes over all its rows at once
+    (np.repeat expands an interval quantity in one pass, ten times faster than an index
+    array's gather). On a regular grid (every interval but the last of L segments: the
+    built-in cycles at the default rates) the interval sums are those of the rows of a
+    reshaped view (einsum: one pass instead of a product and a reduceat)."""
+
+    def __init__(self, t: np.ndarray, rate: float):
+        n = t.size
+        self.t = t
+        self.hdt = hdt = t[1:] - t[:-1]
+        hdt *= 0.5          # (a + b) (dt / 2) rounds as 0.5 (a + b) dt: the trapezoids
+        kf = t[:-1] - t[0]
+        kf *= rate
+        kf += 1e-9
+        np.floor(kf, out=kf)
+        starts = np.flatnonzero(kf[1:] != kf[:-1])
+        starts += 1
+        self.starts = starts = np.concatenate(([0], starts))
+        self.nk = nk = starts.size
+        # the segments of each interval, and its grid samples (the last sample: the last's)
+        self.n_seg = np.diff(np.append(starts, n - 1))
+        self.n_grid = self.n_seg.copy()
+        self.n_grid[-1] += 1
+        self.step_times = np.append(t[starts], t[-1])
+        # node weights of the trapezoids: sum_j (x_j + x_j+1) dt_j / 2 = sum_j x_j w_j, with
+        # w_j = (dt_j-1 + dt_j) / 2; an interval's sum is that of x w over its nodes, less
+        # the half-segment its first node owes the interval before, plus the one the next
+        # interval's first node owes it
+        self.w = w = np.empty(n)
+        w[:-1] = hdt
+        w[-1] = 0.0
+        w[1:] += hdt
+        self.w_in = hdt[starts[1:] - 1]
+        dur = np.add.reduceat(hdt, starts)
+        dur *= 2.0
+        self.dur = dur
+        L = int(self.n_seg[0])
+        self.regular = nk >= 2 and bool(np.all(self.n_seg[:-1] == L))
+        if self.regular:
+            self.L, self.R = L, (nk - 1) * L          # the blocks, and the last's start
+            self.w3 = w[:self.R].reshape(nk - 1, L)
+
+    def sums(self, x: np.ndarray) -> np.ndarray:
+        """(rows, N) samples -> (rows, intervals) sums of their segments' trapezoids."""
+        rows, nk = x.shape[0], self.nk
+        if self.regular:
+            out = np.empty((rows, nk))
+            R, L = self.R, self.L
+            np.einsum("mql,ql->mq", x[:, :R].reshape(rows, nk - 1, L), self.w3,
+                      out=out[:, :-1])
+            out[:, -1] = x[:, R:] @ self.w[R:]
+            b = x[:, L:R + 1:L] * self.w_in
+        else:
+            out = np.add.reduceat(x * self.w, self.starts, axis=1)
+            b = x[:, self.starts[1:]] * self.w_in
+        out[:, 1:] -= b
+        out[:, :-1] += b
+        return out
+
+    def held(self, x: np.ndarray) -> np.ndarray:
+        """(rows, intervals) -> (rows, N), held on each interval (the last sample: the
+        last interval's)."""
+        return np.repeat(x, self.n_grid, axis=1)
+
+    def interp(self, values: np.ndarray) -> np.ndarray:
+        """(rows, intervals + 1) values at the step boundaries -> (rows, N), linear in time
+        between them: numpy.interp's formula, slope (t - t_b) + v_b, and the last value at
+        the last sample."""
+        slope = np.diff(values, axis=1)
+        slope /= np.diff(self.step_times)
+        if not hasattr(self, "dt_b"):      # each sample's time since its step's start
+            self.dt_b = self.t - np.repeat(self.step_times[:-1], self.n_grid)
+        out = np.repeat(slope, self.n_grid, axis=1)
+        out *= self.dt_b
+        out += np.repeat(values[:, :-1], self.n_grid, axis=1)
+        out[:, -1] = values[:, -1]
+        return out
 
 
 def thermal_intervals(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
@@ -853,6 +993,211 @@ def thermal_intervals(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
     t = np.asarray(time_s, float)
     k = np.floor((t[:-1] - t[0]) * rate_hz + 1e-9)
     return np.concatenate(([0], np.cumsum(k[1:] != k[:-1]))).astype(np.int64)
+
+
+def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams) -> _Grid:
+    """The grid's part of :func:`integrate_modes`, shared by every start: the thermal
+    intervals, the interval sums of the loss energy and the interval-mean conductances.
+    ``prr``, ``poth``, ``fz`` (m, N) per distinct wheel, ``sp`` (1 or m, N) the speed's
+    magnitude."""
+    g = _Grid(t, rate)
+    m, n, nk = prr.shape[0], t.size, g.nk
+    mv = sp.shape[0]
+    g.prr, g.poth = prr, poth
+    # the grid quantities whose interval sums or means the steps need, in one array:
+    # the rolling part of the loss and the rest, the load, |V|^q and sqrt|V| (once for all
+    # wheels when they share the speed)
+    x = np.empty((3 * m + 2 * mv, n))
+    x[:m], x[m:2 * m], x[2 * m:3 * m] = prr, poth, fz
+    vq, vs = x[3 * m:3 * m + mv], x[3 * m + mv:]
+    np.power(sp, prm.convection_exponent, out=vq)
+    np.sqrt(sp, out=vs)
+    s = g.sums(x)
+    g.E_rr, g.E_ot = s[:m], s[m:2 * m]
+    g.base = g.E_rr.sum(axis=1)
+    g.E_ot_sum = g.E_ot.sum(axis=1)
+    means = s[2 * m:] / g.dur
+    fz_k, vq_k, vs_k = means[:m], means[m:m + mv], means[m + mv:]
+    # interval-mean conductances: the trapezoid of their grid values (they enter the balance
+    # linearly, G theta; the means of V^q and sqrt(V) alone, put through the series
+    # formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill). Only the
+    # series combination G_out needs the grid: the wheel's and the road's conductances are
+    # linear in V^q and sqrt(V); the load enters through a(Fz)^(1/2) ~ Fz^(1/6), taken at
+    # the interval's mean load (the load changes by a few per cent within an interval).
+    g_tc, g_sc, _, _, wheel_ha = prm.fixed_conductances()
+    road_k = (4.0 * TREAD_WIDTH_M * prm.tread_net_fraction * prm.effusivity_pair
+              * np.sqrt(contact_half_length_m(fz_k, prm) / (2.0 * math.pi)))   # (m, n_k)
+    h = vq * prm.convection_beta
+    h += prm.h0_W_per_m2K
+    y = np.empty((m + mv, n))                     # G_tread per wheel, G_side per speed
+    g_sa = h * prm.side_area_m2
+    np.multiply(g_sa, g_sc, out=y[m:])
+    g_sa += g_sc
+    y[m:] /= g_sa                                 # G_side = G_sc h A_s / (G_sc + h A_s)
+    g_surf = g.held(road_k)
+    g_surf *= vs
+    h *= prm.tread_area_m2
+    g_surf += h                                   # h A_t + G_road
+    np.multiply(g_surf, g_tc, out=y[:m])
+    g_surf += g_tc
+    y[:m] /= g_surf                               # G_tread = G_tc G_surf / (G_tc + G_surf)
+    y = g.sums(y)
+    y /= g.dur
+    g.g_out = y[:m] + y[m:]
+    h_k = prm.h0_W_per_m2K + prm.convection_beta * vq_k
+    g.g_road = np.broadcast_to(road_k * vs_k, (m, nk))
+    g.g_ta = np.broadcast_to(h_k * prm.tread_area_m2, (m, nk))
+    surf = g.g_ta + g.g_road
+    g.g_tread = g_tc * surf / (g_tc + surf)
+    g.g_wa = np.broadcast_to(h_k * wheel_ha, (m, nk))
+    return g
+
+
+def _chains(g: _Grid, states: list, full: list) -> list[dict]:
+    """The trapezoidal steps of :class:`WheelThermal` for every start (``states``, one
+    WheelThermal each, for its constants) and distinct wheel, on the interval sums of
+    :func:`_grid_sums`: the multiplier of a step at its midpoint, extrapolated from the last
+    two states; its heat the interval's s E_rr + E_ot; then what the step's states give
+    (the loss and its split by cause; where ``full``, the heat stored, rejected, to the road).
+
+    One step is the 2 x 2 linear map of :func:`step_trapezoidal` plus the heat, which the
+    multiplier scales: theta^+ = M theta + (s E_rr + E_ot) / dt (C/dt + G/2)^-1 e_1. M and
+    the heat's coefficients depend on the interval only, so they are computed for all
+    intervals at once, and the loop, the only part that cannot be vectorised (each
+    multiplier depends on the last state), does 20 float operations a step.
+    """
+    st0 = states[0]
+    m, nk = g.E_rr.shape
+    hh = 0.5 * st0._fixed[2]
+    kt, kw = st0.c_t / g.dur, st0.c_w / g.dur
+    a11 = kt + 0.5 * g.g_out + hh
+    a22 = kw + hh + 0.5 * g.g_wa
+    b11 = kt - 0.5 * g.g_out - hh
+    b22 = kw - hh - 0.5 * g.g_wa
+    idet = 1.0 / (a11 * a22 - hh * hh)
+    hh2 = hh * hh
+    q_t = a22 * idet / g.dur                     # heat -> th_t^+
+    q_w = hh * idet / g.dur                      # heat -> th_w^+
+    coef = np.stack([(a22 * b11 + hh2) * idet, (a22 + b22) * hh * idet,
+                     (a11 + b11) * hh * idet, (a11 * b22 + hh2) * idet,
+                     q_t * g.E_rr, q_t * g.E_ot, q_w * g.E_rr, q_w * g.E_ot], axis=1)
+    coef = coef.tolist()                         # per wheel: 8 lists over the intervals
+    exp = math.exp
+    lt, lw, ls = array.array("d"), array.array("d"), array.array("d")
+    app_t, app_w, app_s = lt.append, lw.append, ls.append
+    consts = []
+    for st in states:
+        prm = st.params
+        amb = st.ambient_K
+        a_s = prm.rr_sensitivity_per_K
+        ln_lead = -a_s * (amb - st.ref.tyre_temp_K)          # exp(-a (T_amb - T_ref))
+        lead = math.exp(ln_lead)
+        p_g0 = st._p_abs_per_K * amb - P_ATM_PA                # gauge at th_g = 0
+        p_ref, beta_p = st.ref.pressure_Pa, st.beta_p
+        # p / p_ref = x0 + xt th_t + xw th_w (the gas law at the midpoint state)
+        x0 = p_g0 / p_ref
+        xt = st._p_abs_per_K * st.r_t / p_ref
+        xw = st._p_abs_per_K * st.r_w / p_ref
+        na = -a_s
+        consts.append((ln_lead, a_s, p_g0))
+        for i in range(m):
+            th_t = pt = st.th_t[0]
+            th_w = pw = st.th_w[0]              # the previous state (none yet: the same)
+            app_t(th_t)
+            app_w(th_w)
+            for a, b, c, d, e, f, u, v in zip(*coef[i]):
+                # the multiplier at the step's midpoint, extrapolated (WheelThermal._midpoint)
+                mt = 1.5 * th_t - 0.5 * pt
+                x = x0 + xt * mt + xw * (1.5 * th_w - 0.5 * pw)
+                sc = lead * exp(na * mt)
+                if x > 0.0:
+                    sc *= x ** beta_p
+                pt, pw = th_t, th_w
+                th_t = a * pt + b * pw + e * sc + f
+                th_w = c * pt + d * pw + u * sc + v
+                app_t(th_t)
+                app_w(th_w)
+                app_s(sc)
+    n_mode = len(states)
+    TT = np.frombuffer(lt).reshape(n_mode, m, nk + 1)
+    TW = np.frombuffer(lw).reshape(n_mode, m, nk + 1)
+    S = np.frombuffer(ls).reshape(n_mode, m, nk)
+    # what the steps give, every start at once (n_mode, m, n_k): the temperature factor's
+    # logarithm at the steps' midpoints (as in the loop), the heat the steps took in, the
+    # split of the extra loss (s - 1) P_rr by cause: ln s = ln f_T + ln f_p, each cause its
+    # share of the logarithm (exact, additive)
+    ln_lead = np.array([c[0] for c in consts])[:, None, None]
+    a_s = consts[0][1]
+    mid = TT[:, :, :-1] * 1.5
+    mid[:, :, 1:] -= 0.5 * TT[:, :, :-2]
+    mid[:, :, 0] -= 0.5 * TT[:, :, 0]
+    LN_FT = ln_lead - a_s * mid
+    LOSS = np.sum(S * g.E_rr, axis=2) + g.E_ot_sum
+    EXTRA = (S - 1.0) * g.E_rr
+    ln_s = np.log(S)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        share_t = np.where(np.abs(ln_s) > 1e-15, LN_FT / ln_s, 0.5)
+    EXTRA_T = np.sum(EXTRA * share_t, axis=2)
+    EXTRA_P = np.sum(EXTRA, axis=2) - EXTRA_T
+    out = []
+    for mo, st in enumerate(states):
+        tt, tw = TT[mo], TW[mo]
+        res = dict(tt=tt, tw=tw, s_k=S[mo], ln_ft=LN_FT[mo], loss=LOSS[mo],
+                   extra_t=EXTRA_T[mo], extra_p=EXTRA_P[mo], ambient_K=st.ambient_K,
+                   r_t=st.r_t, r_w=st.r_w, p_g0=consts[mo][2], p_slope=st._p_abs_per_K)
+        if full[mo]:
+            # energy bookkeeping of the steps (vectorised; the loop above is the steps)
+            tm_ = 0.5 * (tt[:, 1:] + tt[:, :-1])
+            wm_ = 0.5 * (tw[:, 1:] + tw[:, :-1])
+            res["rejected"] = np.sum(g.dur * (g.g_out * tm_ + g.g_wa * wm_), axis=1)
+            # road share with the interval-mean conductances (an estimate: the surface
+            # temperature's variation within an interval is not resolved)
+            g_surf = g.g_ta + g.g_road
+            surf = np.divide(g.g_tread * tm_, g_surf, out=np.zeros_like(tm_),
+                             where=g_surf > 0)
+            res["to_road"] = np.sum(g.dur * g.g_road * surf, axis=1)
+            res["stored"] = st.c_t * (tt[:, -1] - tt[:, 0]) + st.c_w * (tw[:, -1] - tw[:, 0])
+        out.append(res)
+    return out
+
+
+def cumulative_loss_J(index, series: dict, weights=None) -> dict:
+    """The loss energy [J] from the grid's start to each grid sample in ``index`` (ints),
+    summed over the wheels, for several series of one :func:`integrate_modes` call:
+    ``series`` maps a name to ``(ThermalSeries, scaled)``; wheel (input row) i counts
+    ``weights[i]`` times (default once). The trapezoids of s P_rolling + P_other, s the
+    step multiplier of their segment, or s = 1 (``scaled=False``: the thermal model off).
+    At the last sample it is the sum of the series' ``loss_J`` (of the base loss unscaled).
+    Returns ``{name: array}``."""
+    first = next(iter(series.values()))[0]
+    g = first._grid
+    n = g.t.size
+    w = np.zeros(first._tt.shape[0])
+    np.add.at(w, g.rows, 1.0 if weights is None else np.asarray(weights, float))
+    idx = np.minimum(np.atleast_1d(np.asarray(index, dtype=np.int64)), n - 1)
+    q = np.searchsorted(g.starts, idx, side="right") - 1
+    # the part of an interval before each sample (its segments a .. i-1), per wheel: the
+    # same for every series
+    part_rr = np.zeros((w.size, idx.size))
+    part_ot = np.zeros((w.size, idx.size))
+    for j, (i, qj) in enumerate(zip(idx.tolist(), q.tolist())):
+        a = int(g.starts[qj])
+        if a < i < n - 1:
+            part_rr[:, j] = (g.prr[:, a:i] + g.prr[:, a + 1:i + 1]) @ g.hdt[a:i]
+            part_ot[:, j] = (g.poth[:, a:i] + g.poth[:, a + 1:i + 1]) @ g.hdt[a:i]
+    end = idx == n - 1
+    q_end = np.where(end, g.starts.size, q)
+    out = {}
+    for name, (ser, scaled) in series.items():
+        if scaled:
+            whole = np.cumsum(w @ (ser._s_k * g.E_rr + g.E_ot))
+            s_q = ser._s_k[:, q]
+        else:
+            whole = np.cumsum(w @ (g.E_rr + g.E_ot))
+            s_q = 1.0
+        whole = np.concatenate(([0.0], whole))
+        out[name] = whole[q_end] + w @ (s_q * part_rr + part_ot)
+    return out
 
 
 def integrate(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions: ThermalConditions,
@@ -878,7 +1223,8 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
         each (they share the rate: the intervals and conductances are computed once);
     iso_heat_W, pressure_exponent : as for :class:`WheelThermal`;
     full : per conditions, whether the whole :class:`ThermalSeries` is wanted (default all);
-        False gives only the loss, its split and ``segment_scale`` (a counterfactual).
+        False gives only the loss, its split and the segments' multipliers (a
+        counterfactual).
 
     The grid's segments are grouped into thermal intervals of 1/rate_hz. On an interval the
     multiplier is held (the midpoint value of :class:`WheelThermal`), the interval's loss
@@ -909,149 +1255,16 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
         else:
             rows.append(len(pick))
             pick.append(i)
-    prr, poth, fz = (x[pick] for x in (prr_all, poth_all, fz_all))
-    dt_seg = np.diff(t)
-    e_rr = 0.5 * (prr[:, 1:] + prr[:, :-1]) * dt_seg          # (n, N-1)
-    e_ot = 0.5 * (poth[:, 1:] + poth[:, :-1]) * dt_seg
-    k = thermal_intervals(t, rate)
-    starts_seg = np.flatnonzero(np.concatenate(([True], k[1:] != k[:-1])))
-    dur = np.add.reduceat(dt_seg, starts_seg)
-    k_grid = np.concatenate([k, k[-1:]])            # the interval of each grid sample
-
-    def mean(x):                 # interval means of grid values (trapezoid)
-        return np.add.reduceat(0.5 * (x[..., 1:] + x[..., :-1]) * dt_seg, starts_seg,
-                               axis=-1) / dur
-
-    E_rr = np.add.reduceat(e_rr, starts_seg, axis=1)
-    E_ot = np.add.reduceat(e_ot, starts_seg, axis=1)
-    prm = params or ThermalParams()
-    # interval-mean conductances: the trapezoid of their grid values (they enter the balance
-    # linearly, G theta; the means of V^q and sqrt(V) alone, put through the series
-    # formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill)
-    # formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill). Only the
-    # series combination G_out needs the grid: the wheel's and the road's conductances are
-    # linear in V^q and sqrt(V); the load enters through a(Fz)^(1/2) ~ Fz^(1/6), taken at
-    # the interval's mean load (the load changes by a few per cent within an interval).
+    everyone = pick == list(range(n_all))
+    prr, poth, fz = ((x if everyone else x[pick]) for x in (prr_all, poth_all, fz_all))
     sp = np.abs(np.asarray(speed_mps, float))
-    sp = sp if sp.ndim == 1 else sp.reshape(n_all, -1)[pick]
-    vq, vs = sp ** prm.convection_exponent, np.sqrt(sp)
-    fz_k = mean(fz)
-    g_tc, g_sc, _, _, _ = prm.fixed_conductances()
-    h = prm.h0_W_per_m2K + prm.convection_beta * vq
-    road_k = (4.0 * TREAD_WIDTH_M * prm.tread_net_fraction * prm.effusivity_pair
-              * np.sqrt(contact_half_length_m(fz_k, prm) / (2.0 * math.pi)))   # (n, n_k)
-    g_surf = h * prm.tread_area_m2 + road_k[:, k_grid] * vs
-    g_sa = h * prm.side_area_m2
-    g = interval_conductances(mean(vq), mean(vs), fz_k, prm)
-    g["out"] = mean(g_tc * g_surf / (g_tc + g_surf) + g_sc * g_sa / (g_sc + g_sa))
-    out = []
-    full = [True] * len(conditions_list) if full is None else list(full)
-    for conditions, want in zip(conditions_list, full):
-        state = WheelThermal(1, conditions, iso_heat_W, pressure_exponent, prm)
-        out.append(_integrate_chain(state, t, k, dur, E_rr, E_ot, e_rr, e_ot, g, rows, want))
-    return out
-
-
-def interval_conductances(vq_mean, vsqrt_mean, fz_mean, params: ThermalParams) -> dict:
-    """The conductances of :func:`conductances` [W/K] from |V|^q, sqrt(|V|) and the load
-    (arrays broadcast; given the speed's powers, the grid's pow and sqrt are taken once for
-    all wheels): h = h0 + beta V^q; road 4 w f e* sqrt(a / 2 pi) sqrt(V)
-    (:func:`road_contact_conductance`)."""
-    g_tc, g_sc, _, _, wheel_ha = params.fixed_conductances()
-    h = params.h0_W_per_m2K + params.convection_beta * np.asarray(vq_mean, float)
-    a = contact_half_length_m(fz_mean, params)
-    g_road = (4.0 * TREAD_WIDTH_M * params.tread_net_fraction * params.effusivity_pair
-              * np.sqrt(a / (2.0 * math.pi)) * np.asarray(vsqrt_mean, float))
-    g_ta = h * params.tread_area_m2
-    g_surf = g_ta + g_road
-    g_tread = g_tc * g_surf / (g_tc + g_surf)
-    g_sa = h * params.side_area_m2
-    return {"out": g_tread + g_sc * g_sa / (g_sc + g_sa), "wheel_air": h * wheel_ha,
-            "tread": g_tread, "tread_air": g_ta, "road": g_road}
-
-
-def _integrate_chain(state, t, k, dur, E_rr, E_ot, e_rr, e_ot, g, rows,
-                     full: bool = True):
-    """The trapezoidal steps of :class:`WheelThermal` on precomputed interval sums.
-
-    ``full=False`` returns only what a counterfactual needs (``segment_scale``, ``loss_J``,
-    the split by cause); the other fields are None.
-    """
-    prm = state.params
-    n_w, n_k = E_rr.shape
-    g = {name: np.broadcast_to(x, E_rr.shape) for name, x in g.items()}
-    hh = 0.5 * state._fixed[2]
-    kt, kw = state.c_t / dur, state.c_w / dur
-    a11 = kt + 0.5 * g["out"] + hh
-    a22 = kw + hh + 0.5 * g["wheel_air"]
-    b11 = kt - 0.5 * g["out"] - hh
-    b22 = kw - hh - 0.5 * g["wheel_air"]
-    idet = 1.0 / (a11 * a22 - hh * hh)
-    amb = state.ambient_K
-    a_s = prm.rr_sensitivity_per_K
-    lead = math.exp(-a_s * (amb - state.ref.tyre_temp_K))      # exp(-a (T_amb - T_ref))
-    p_abs_per_K = state._p_abs_per_K
-    r_t, r_w = state.r_t, state.r_w
-    p_g0 = p_abs_per_K * amb - P_ATM_PA                          # gauge at th_g = 0
-    p_ref, beta_p = state.ref.pressure_Pa, state.beta_p
-    exp = math.exp
-    tt, tw = (np.empty((n_w, n_k + 1)) for _ in range(2))
-    idt = (1.0 / dur).tolist()
-    for i in range(n_w):
-        th_t, th_w = state.th_t[0], state.th_w[0]
-        pt, pw = th_t, th_w                      # the previous state (none yet: the same)
-        cols = zip(E_rr[i].tolist(), E_ot[i].tolist(), idt, a11[i].tolist(), a22[i].tolist(),
-                   b11[i].tolist(), b22[i].tolist(), idet[i].tolist())
-        lt, lw = [th_t], [th_w]
-        for er, eo, idt_k, a1, a2, b1c, b2c, idt2 in cols:
-            # the multiplier at the step's midpoint, extrapolated (WheelThermal._midpoint)
-            mt = 1.5 * th_t - 0.5 * pt
-            pg = p_g0 + p_abs_per_K * (r_t * mt + r_w * (1.5 * th_w - 0.5 * pw))
-            sc = lead * exp(-a_s * mt) * ((pg / p_ref) ** beta_p if pg > 0.0 else 1.0)
-            b1 = b1c * th_t + hh * th_w + (sc * er + eo) * idt_k
-            b2 = hh * th_t + b2c * th_w
-            pt, pw = th_t, th_w
-            th_t = (b1 * a2 + hh * b2) * idt2
-            th_w = (a1 * b2 + hh * b1) * idt2
-            lt.append(th_t)
-            lw.append(th_w)
-        tt[i], tw[i] = lt, lw
-    # the multipliers the steps used, again (vectorised: same formulas, same state)
-    prev_t = np.concatenate([tt[:, :1], tt[:, :-2]], axis=1)
-    prev_w = np.concatenate([tw[:, :1], tw[:, :-2]], axis=1)
-    mt = 1.5 * tt[:, :-1] - 0.5 * prev_t
-    mw = 1.5 * tw[:, :-1] - 0.5 * prev_w
-    ft_k = lead * np.exp(-a_s * mt)
-    pg = p_g0 + p_abs_per_K * (r_t * mt + r_w * mw)
-    fp_k = np.where(pg > 0.0, (np.maximum(pg, 1e-300) / p_ref) ** beta_p, 1.0)
-    s_k = ft_k * fp_k
-    loss = np.sum(s_k * E_rr + E_ot, axis=1)       # the heat the steps took in
-    # split of the extra loss (s - 1) P_rr by cause: ln s = ln f_T + ln f_p, each cause its
-    # share of the logarithm (exact, additive)
-    extra_k = (s_k - 1.0) * E_rr
-    ln_s = np.log(s_k)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        share_t = np.where(np.abs(ln_s) > 1e-15, np.log(ft_k) / ln_s, 0.5)
-    extra_t = np.sum(extra_k * share_t, axis=1)
-    extra_p = np.sum(extra_k, axis=1) - extra_t
-    pressure = p_g0 + p_abs_per_K * (r_t * tt + r_w * tw)
-    common = dict(t=t, k=k, rows=rows, s_k=s_k, ft_k=ft_k, fp_k=fp_k, tt=tt, tw=tw,
-                  pressure=pressure, ambient_K=amb, r_t=r_t, r_w=r_w, p_g0=p_g0,
-                  p_slope=p_abs_per_K, loss=loss,
-                  base=np.sum(E_rr, axis=1), extra_t=extra_t, extra_p=extra_p)
-    if not full:
-        return ThermalSeries(**common)
-    # energy bookkeeping of the steps (vectorised; the loop above is the steps themselves)
-    tm_ = 0.5 * (tt[:, 1:] + tt[:, :-1])
-    wm_ = 0.5 * (tw[:, 1:] + tw[:, :-1])
-    rejected = np.sum(dur * (g["out"] * tm_ + g["wheel_air"] * wm_), axis=1)
-    # road share with the interval-mean conductances (an estimate: the surface temperature's
-    # variation within an interval is not resolved)
-    g_surf = g["tread_air"] + g["road"]
-    surf = np.divide(g["tread"] * tm_, g_surf, out=np.zeros_like(tm_), where=g_surf > 0)
-    to_road = np.sum(dur * g["road"] * surf, axis=1)
-    stored = state.c_t * (tt[:, -1] - tt[:, 0]) + state.c_w * (tw[:, -1] - tw[:, 0])
-    return ThermalSeries(**common, stored=stored, rejected=rejected, to_road=to_road)
+    sp = sp.reshape(1, -1) if sp.ndim == 1 else sp.reshape(n_all, -1)[pick]
+    prm = params or ThermalParams()
+    g = _grid_sums(t, rate, prr, poth, sp, fz, prm)
+    g.rows, g.identity = rows, rows == list(range(n_all))
+    states = [WheelThermal(1, c, iso_heat_W, pressure_exponent, prm) for c in conditions_list]
+    full = [True] * len(conditions_list) if full is None else [bool(f) for f in full]
+    return [ThermalSeries(g, chain) for chain in _chains(g, states, full)]
 
 
 class MultibodyThermal:
@@ -1147,19 +1360,7 @@ def series_columns(tser: ThermalSeries, rows=None, wheels=WHEEL_NAMES) -> dict:
     """Time-series columns of a :class:`ThermalSeries` per wheel (``rows[i]``: the series
     row of wheel i): tread and gas temperature [degC], gauge pressure [kPa], the multiplier
     [-] (its pressure factor follows from the pressure, :func:`rr_pressure_factor`)."""
-    rows = list(range(len(wheels))) if rows is None else rows
-    out = {}
-    for i, w in enumerate(wheels):
-        r = rows[i]
-    tread, gas, press, scale = (tser.tread_temp_K - ZERO_C_K, tser.gas_temp_K - ZERO_C_K,
-                                tser.pressure_Pa / 1e3, tser.scale)
-    for i, w in enumerate(wheels):
-        r = rows[i]
-        out[f"tread_temp_{w}_degC"] = tread[r]
-        out[f"gas_temp_{w}_degC"] = gas[r]
-        out[f"inflation_pressure_{w}_kPa"] = press[r]
-        out[f"rr_scale_{w}"] = scale[r]
-    return out
+    return tser.columns(rows, wheels)
 
 
 def state_summary(tser: ThermalSeries, rows=None, wheels=WHEEL_NAMES) -> dict:
