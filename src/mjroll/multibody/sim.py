@@ -80,6 +80,9 @@ class SimOptions:
         (staggered, outputs held per unit load in between); 1 = every step.
     step_mode : None (the fastest available), ``"callback"``, ``"python"`` or
         ``"interpreted"`` (see :mod:`mjroll.multibody.stepper`).
+    steering_rate_hz : rate of the lateral controller (a whole number of steps; a driver's
+        steering bandwidth is a few Hz, so 50 Hz resolves it; every update is a chunk
+        boundary of the compiled loop).
     check_validity : stop with InfeasibleError when a wheel leaves the road or the body
         pitches beyond ``max_pitch_rad`` (False: run on; the caller flags the samples).
     max_pitch_rad : bound of the body's pitch (mjroll.feasibility.MAX_PITCH_DEG), rad.
@@ -100,12 +103,13 @@ class SimOptions:
     drag_coeff_Ns2pm2: float = 0.0
     tyre_eval_every: int = 1
     step_mode: str | None = None
+    steering_rate_hz: float = 50.0
     check_validity: bool = True
     max_pitch_rad: float = math.radians(MAX_PITCH_DEG)
 
     def __post_init__(self):
         for name in ("output_rate_hz", "control_rate_hz", "loop_closure_bound_m",
-                     "max_speed_error_mps", "max_joint_speed"):
+                     "max_speed_error_mps", "max_joint_speed", "steering_rate_hz"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and math.isfinite(v) and v > 0):
                 raise InputError(f"must be a positive number, got {v!r}", source=name)
@@ -241,7 +245,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                    tyre_params: TyreElementParams | None = None,
                    options: SimOptions | None = None, progress=None,
                    frame_sampler=None, tyre_table=None, driver=None,
-                   thermal=None) -> MultibodyRun:
+                   thermal=None, steering=None) -> MultibodyRun:
     """Drive ``model`` through ``cycle`` (anything with ``time_s``/``speed_mps``, or a
     :class:`mjroll.driver.Trace`) with the tyre fast path ``tyre_fast`` at every wheel
     (the EBM's ``fast()`` carries its table: the element then evaluates it compiled;
@@ -260,8 +264,10 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     the state at its own rate, for a Rerun recording of the 3D scene. ``thermal`` (a
     :class:`mjroll.tyre.thermal.WheelThermal` of the four wheels) runs the tyre temperatures
     at its slow rate and scales the tyres' rolling resistance (``rr_scale``). The model's time
-    step, integrator and flags are set for the run and restored after it. Returns a
-    :class:`MultibodyRun`.
+    step, integrator and flags are set for the run and restored after it. ``steering``
+    (issue 12) is a :class:`Steering`: every ``steering_rate_hz`` (an option) its lateral
+    controller turns the car's pose into a steering-wheel angle and its rack hook moves the
+    rack (None: the rack stays where it is). Returns a :class:`MultibodyRun`.
     """
     opt = options or SimOptions()
     saved_opt = (float(model.opt.timestep), int(model.opt.integrator),
@@ -278,13 +284,13 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
             model.opt.disableflags |= (mujoco.mjtDisableBit.mjDSBL_CONTACT
                                        | mujoco.mjtDisableBit.mjDSBL_ISLAND)
         return _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt,
-                         progress, frame_sampler, tyre_table, driver, thermal)
+                         progress, frame_sampler, tyre_table, driver, thermal, steering)
     finally:
         model.opt.timestep, model.opt.integrator, model.opt.disableflags = saved_opt
 
 
 def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, progress,
-              frame_sampler, tyre_table, driver, thermal=None):
+              frame_sampler, tyre_table, driver, thermal=None, steering=None):
     from mjroll.multibody.stepper import CAR_COLUMNS, WHEEL_COLUMNS, Stepper
 
     dt = float(model.opt.timestep)
@@ -369,6 +375,9 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
             L.heave_z0[0] = float(data.xipos[chassis][2])
             L.step[0] = 0
             stepper.start_driver()
+            if steering is not None:   # issue 12: the line to keep is the car's pose now
+                steering.bind(data)
+                steering.start(*_pose(data.qpos, qa))
             th_hook = None
             if thermal is not None:
                 # tyre temperatures at a slow rate (mjroll.tyre.thermal), between chunks
@@ -377,13 +386,19 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
                 th_hook = MultibodyThermal(thermal, dt, ctl_every)
                 th_hook.start(tyres)
             run = _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0,
-                         dt, n_steps, out_every, ctl_every, ctl_dt, fault, th_hook)
+                         dt, n_steps, out_every, ctl_every, ctl_dt, fault, th_hook, steering,
+                         qa)
             wall = run["wall_s"]
-            energy = audit.finish(_works(tyres, L))
+            works = _works(tyres, L)
+            # issue 12: the work the car does against the driver's hands on the wheel
+            works["steering_work_J"] = -steering.hand_work_J if steering is not None else 0.0
+            energy = audit.finish(works)
     finally:
         for name, value in saved.items():
             getattr(model, name)[:] = value
         data.qfrc_applied[:] = saved_applied
+        if steering is not None:
+            steering.reset()
         tyres.clear()
 
     rows = int(L.rec_row[0])
@@ -395,6 +410,9 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
               "target_speed_mps": np.array([out_trace.speed(float(t)) for t in time_s])}
     for k, name in enumerate(CAR_COLUMNS[1:], start=1):
         series[name] = rec[:, k].copy()
+    lateral = np.array(run["lateral"][:rows], dtype=float).reshape(-1, 2)
+    series["y_m"] = lateral[:, 0]
+    series["steering_wheel_angle_rad"] = lateral[:, 1]
     for i, c in enumerate(tyres.corners):
         for k, col in enumerate(WHEEL_COLUMNS):
             q, unit = col.rsplit("_", 1)
@@ -413,6 +431,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
         "integrator": mujoco.mjtIntegrator(model.opt.integrator).name,
         "solver": mujoco.mjtSolver(model.opt.solver).name,
         "control_rate_hz": 1.0 / ctl_dt,
+        "steering_rate_hz": opt.steering_rate_hz if steering is not None else 0.0,
         "output_rate_hz": opt.output_rate_hz,
         "step_mode": stepper.mode,
         "duration_s": sim_s,
@@ -457,7 +476,7 @@ _BAD_STATE = (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL
 
 
 def _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0, dt, n_steps,
-           out_every, ctl_every, ctl_dt, fault, th_hook=None):
+           out_every, ctl_every, ctl_dt, fault, th_hook=None, steering=None, qa=0):
     """The driven part of the run: chunks of steps between the events (the driver if it
     is not the built-in one, samples, frames), the checks after each chunk."""
     L = stepper.arrays
@@ -484,6 +503,10 @@ def _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0
     next_out = 0
     next_frame = frame_step(0)
     next_thermal = never if th_hook is None else th_hook.next_step
+    steer_every = whole_steps(1.0 / opt.steering_rate_hz, dt, "steering_rate_hz")
+    next_steer = never if steering is None else 0
+    qpos = data.qpos
+    lateral = []    # (y_m, steering-wheel angle) at each recorded row
     rows_checked = 0
     advance = stepper.advancer()
     step = 0
@@ -501,6 +524,8 @@ def _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0
         if step == next_out:
             next_out += out_every
             record_next[0] = 1          # the kernels record this state's row
+            lateral.append((float(qpos[qa + 1]),
+                            steering.angle_rad if steering is not None else 0.0))
             if th_hook is not None:
                 th_hook.sample()        # the tyre temperatures of this row
             if step:
@@ -515,6 +540,10 @@ def _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0
                     if w.number > 0:
                         raise SimulationError("MuJoCo reports an unstable (bad) state",
                                               time_s=t)
+        if step == next_steer:
+            next_steer += steer_every
+            x, y, hx, hy = _pose(qpos, qa)
+            steering.update(x, y, hx, hy, stepper.speed(), steer_every * dt)
         if step == next_thermal:
             th_hook.update(step, tyres, stepper.speed())
             next_thermal = th_hook.next_step
@@ -524,7 +553,7 @@ def _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0
             next_frame = max(frame_step(step), step + 1)
         if step >= n_steps:
             break
-        k = min(next_ctl, next_out, next_frame, next_thermal, n_steps) - step
+        k = min(next_ctl, next_out, next_frame, next_thermal, next_steer, n_steps) - step
         advance(k)
         step += k
         if fault[0]:
@@ -542,6 +571,9 @@ def _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0
             next_prog += prog_every
             progress(step / n_steps)
     stepper.evaluate()          # the final state: tyre outputs (for the audit), its row
+    if int(rec_row[0]) > len(lateral):
+        lateral.append((float(qpos[qa + 1]),
+                        steering.angle_rad if steering is not None else 0.0))
     if th_hook is not None:
         th_hook.finish(n_steps, tyres, stepper.speed())   # the heat after the last update
         if len(th_hook.samples) < int(rec_row[0]):
@@ -558,7 +590,14 @@ def _drive(model, data, stepper, tyres, driver, opt, progress, frame_sampler, t0
     if progress is not None:
         progress(1.0)
     return {"wall_s": wall, "cpu_s": cpu, "trk_sq": trk[0], "trk_max": trk[1],
-            "trk_n": int(trk[2]), "closure_max": closure_max}
+            "trk_n": int(trk[2]), "closure_max": closure_max, "lateral": lateral}
+
+
+def _pose(qpos, qa):
+    """Position (x, y) and heading (the body x axis' horizontal components) of the chassis
+    from its free joint's ``qpos`` (position, then the quaternion w, x, y, z)."""
+    x, y, _, w, qx, qy, qz = qpos[qa:qa + 7].tolist()
+    return x, y, 1.0 - 2.0 * (qy * qy + qz * qz), 2.0 * (qx * qy + w * qz)
 
 
 def _check_health(health, t, max_q):
@@ -596,10 +635,52 @@ def _validity(t, opt, row, corners):
             "allows) (--allow-infeasible runs on and flags such samples)", time_s=t)
 
 
+class Steering:
+    """The driver's steering (issue 12): a :class:`mjroll.driver.LateralController` and a
+    :class:`mjroll.multibody.steering.RackSteering` hook. ``start`` sets the line to keep
+    (the car's pose when the cycle starts), ``update`` runs at the steering rate
+    (``SimOptions.steering_rate_hz``), ``reset`` returns the rack to straight-ahead."""
+
+    def __init__(self, controller, rack):
+        self.controller = controller
+        self.rack = rack
+        self.angle_rad = 0.0
+        # the driver's work on the car through the steering wheel [J]: moving the rack
+        # spring's reference by dr at rack position q changes its energy 1/2 k (q - r)^2 by
+        # -k (q - r_mid) dr (compliant model; the rigid one books it as constraint work)
+        self.hand_work_J = 0.0
+        m = rack.model
+        self._k = float(m.jnt_stiffness[rack.info.rack_joint])
+        self._qpos = rack.info.rack_qpos_adr
+        self._qpos_arr = None
+
+    def start(self, x_m, y_m, hx, hy, data=None) -> None:
+        self.controller.set_line(x_m, y_m, math.atan2(hy, hx))
+        self.hand_work_J = 0.0
+
+    def bind(self, data) -> None:
+        self._qpos_arr = data.qpos
+
+    def update(self, x_m, y_m, hx, hy, v_mps, dt_s) -> None:
+        a = self.controller.command(x_m, y_m, hx, hy, v_mps, dt_s)
+        if a != self.angle_rad:
+            r0 = self.rack.rack_m(self.angle_rad)
+            r1 = self.rack.rack_m(a)
+            if self._k > 0.0 and self._qpos_arr is not None:
+                q = float(self._qpos_arr[self._qpos])
+                self.hand_work_J -= self._k * (q - 0.5 * (r0 + r1)) * (r1 - r0)
+            self.rack.set(a)
+            self.angle_rad = a
+
+    def reset(self) -> None:
+        self.rack.set(0.0)
+        self.angle_rad = 0.0
+
+
 # Run settings of the SUV, chosen by measurement (docs/multibody_sim.md, "Time step and
 # integrator"): halving the step changes the FTP-75 loss by less than 0.01 %.
 DEFAULT_TIMESTEP_S = 0.005
-DEFAULT_INTEGRATOR = "Euler"
+DEFAULT_INTEGRATOR = "discrete"
 DEFAULT_TYRE_EVAL_EVERY = 4  # docs/multibody_sim.md
 
 
@@ -610,11 +691,14 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     The MJCF SUV (``mjcf/suv.xml``, :func:`mjroll.multibody.model.load_model`) with the
     static ``alignment``, the tyre ``tyre``'s fast path at every wheel and the driver of
     :mod:`mjroll.driver` (driven axle, brake balance, wheel inertia and drag from
-    ``vehicle``). Options: ``rate_hz`` (output rate, default 10 Hz), ``progress``
-    (callback, fraction 0..1), ``timestep_s`` (default :data:`DEFAULT_TIMESTEP_S`),
-    ``integrator`` (default :data:`DEFAULT_INTEGRATOR`), ``settle_s``,
-    ``loop_closure_bound_m``, ``tyre_eval_every``, ``step_mode``. Returns a
-    :class:`mjroll.run.ModelResult`.
+    ``vehicle``) and the lateral controller on the rack. The suspension is the vehicle's
+    ``[suspension]`` (default compliant, its overrides applied) unless the ``suspension``
+    option says ``"compliant"`` or ``"rigid"``. Options: ``rate_hz`` (output rate, default
+    10 Hz), ``progress`` (callback, fraction 0..1), ``timestep_s`` (default
+    :data:`DEFAULT_TIMESTEP_S`), ``integrator`` (default :data:`DEFAULT_INTEGRATOR`),
+    ``settle_s``, ``loop_closure_bound_m``, ``tyre_eval_every``, ``step_mode``,
+    ``suspension``, ``steering`` (False: the rack held straight, no lateral controller).
+    Returns a :class:`mjroll.run.ModelResult`.
     """
     import pandas as pd
 
@@ -637,7 +721,10 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
                         toe_rear_rad=alignment.toe_rear_rad,
                         camber_rear_rad=alignment.camber_rear_rad)
     _check_vehicle_matches_mjcf(vehicle)
-    model, info = load_model(align)
+    spec = getattr(vehicle, "suspension", None)
+    suspension = options.get("suspension") or (spec.model if spec is not None else "compliant")
+    model, info = load_model(align, suspension=suspension,
+                             overrides=spec.overrides() if spec is not None else None)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     # the road lies one static loaded radius below the wheel centres of the design pose
@@ -677,9 +764,17 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
 
         wheel_thermal = tm.WheelThermal(4, conditions, tm.iso_heat_W(tyre),
                                         tyre.pressure_exponent)
+    steering = None
+    if options.get("steering", True):
+        from mjroll.driver import LateralController, LateralParams
+        from mjroll.multibody.steering import RackSteering
+
+        steering = Steering(LateralController(LateralParams(wheelbase_m=hp.WHEELBASE_M,
+                                                            steering_ratio=hp.STEERING_RATIO)),
+                            RackSteering(model, info))
     run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
                          options=so, progress=options.get("progress"), frame_sampler=sampler,
-                         thermal=wheel_thermal)
+                         thermal=wheel_thermal, steering=steering)
     s = run.series
     t = s["time_s"]
     v = s["speed_mps"]
@@ -687,7 +782,8 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     cols = {"time_s": t, "speed_target_mps": s["target_speed_mps"], "speed_mps": v,
             "accel_mps2": accel, "pitch_rad": s["pitch_rad"], "heave_m": s["heave_m"],
             "fz_front_N": s["fz_FL_N"] + s["fz_FR_N"], "fz_rear_N": s["fz_RL_N"] + s["fz_RR_N"],
-            "drive_torque_Nm": s["drive_torque_Nm"], "brake_torque_Nm": s["brake_torque_Nm"]}
+            "drive_torque_Nm": s["drive_torque_Nm"], "brake_torque_Nm": s["brake_torque_Nm"],
+            "y_m": s["y_m"], "steering_wheel_angle_deg": np.degrees(s["steering_wheel_angle_rad"])}
     for c in run.corners:
         cols.update(wheel_columns(
             c, fz_N=s[f"fz_{c}_N"], rolling_resistance_N=s[f"frr_{c}_N"],
@@ -705,7 +801,9 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     cols["infeasible_lift_off"] = lift
     cols["infeasible_pitch"] = np.abs(s["pitch_rad"]) > so.max_pitch_rad
     summ = run.summary
-    extra = {k: summ[k] for k in ("timestep_s", "integrator", "solver", "control_rate_hz", "cpu_time_s",
+    summ["suspension"] = suspension
+    extra = {k: summ[k] for k in ("suspension", "timestep_s", "integrator", "solver",
+                                  "control_rate_hz", "steering_rate_hz", "cpu_time_s",
                                   "step_mode", "loop_closure_max_m",
                                   "energy_balance_residual_rel", "tracking_max_abs_kmh",
                                   "tracking_rms_kmh", "real_time_factor")}
