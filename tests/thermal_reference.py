@@ -1,7 +1,8 @@
-"""The thermal model over a recorded grid as it was before its kernels (mjroll 6eecd3d,
-mjroll.tyre.thermal: ThermalSeries, integrate_modes, _integrate_chain): numpy on the grid,
-a Python loop for the steps. Kept unchanged as an independent check of
-mjroll.tyre.thermal_kernel (tests/test_thermal.py: the same numbers to round-off)."""
+"""The thermal model over a recorded grid as it was before it was optimised for issue 14's
+speed budget (mjroll 6eecd3d, mjroll.tyre.thermal: ThermalSeries, integrate_modes,
+interval_conductances, _integrate_chain): numpy on the grid, WheelThermal's own steps.
+Kept unchanged as an independent check of mjroll.tyre.thermal.integrate_modes
+(tests/test_thermal_reference.py: the same numbers to round-off)."""
 
 from __future__ import annotations
 

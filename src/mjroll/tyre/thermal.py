@@ -58,6 +58,7 @@ from __future__ import annotations
 
 import argparse
 import array
+import copy
 import functools
 import math
 from dataclasses import asdict, dataclass, replace
@@ -347,6 +348,11 @@ class ThermalParams:
         return g_tc, g_sc, g_tg, g_gw, self.wheel_exposure * self.wheel_area_m2
 
 
+#: The shipped parameters, one instance (frozen), so that what is derived from them (the
+#: validation, the conductances, the calibration point) is computed once per process.
+DEFAULT_PARAMS = ThermalParams()
+
+
 def contact_half_length_m(fz_N, params: ThermalParams):
     """Contact half-length for the road conduction: a = a_ref (Fz / Fz_ref)^(1/3) (the brush
     on a rigid ring, Fz = (2/3) k a^3 / R0, through the reference footprint) [m]."""
@@ -626,7 +632,7 @@ class WheelThermal:
     def __init__(self, n: int, conditions: ThermalConditions, iso_heat_W: float,
                  pressure_exponent: float, params: ThermalParams | None = None,
                  reference: IsoReference | None = None):
-        self.params = params or ThermalParams()
+        self.params = params or DEFAULT_PARAMS
         self.params.validate()
         if not conditions.enabled:
             raise ValueError("WheelThermal needs an enabled thermal mode")
@@ -875,18 +881,19 @@ class ThermalSeries:
         rows = list(range(len(wheels))) if rows is None else rows
         m = self._tt.shape[0]
         c = self._amb - ZERO_C_K
-        th_g = self._gas(self._tt, self._tw)
-        # tread and gas [degC] and pressure [kPa] at the step boundaries, then all at once
-        # onto the grid (each is linear in time between the boundaries, as the states are)
-        lin = self._interp(np.concatenate([self._tt + c, th_g + c,
-                                           (self._p_slope / 1e3) * th_g + self._p_g0 / 1e3]))
+        # tread and gas [degC] at the step boundaries, then both at once onto the grid
+        # (linear in time between the boundaries, as the states are); the pressure [kPa]
+        # from the gas temperature (constant volume: linear in it)
+        lin = self._interp(np.concatenate([self._tt + c, self._gas(self._tt, self._tw) + c]))
+        press = lin[m:] * (self._p_slope / 1e3)
+        press += (self._p_g0 - self._p_slope * c) / 1e3
         scale = self.scale if self._grid.identity else self._held(self._s_k)
         out = {}
         for w, r in zip(wheels, rows):
             d = self._grid.rows[r]
             out[f"tread_temp_{w}_degC"] = lin[d]
             out[f"gas_temp_{w}_degC"] = lin[m + d]
-            out[f"inflation_pressure_{w}_kPa"] = lin[2 * m + d]
+            out[f"inflation_pressure_{w}_kPa"] = press[d]
             out[f"rr_scale_{w}"] = scale[d]
         return out
 
@@ -932,6 +939,8 @@ class _Grid:
         self.n_grid = self.n_seg.copy()
         self.n_grid[-1] += 1
         self.step_times = np.append(t[starts], t[-1])
+        # each sample's time since its step's start (for interp)
+        self.dt_b = t - np.repeat(self.step_times[:-1], self.n_grid)
         # node weights of the trapezoids: sum_j (x_j + x_j+1) dt_j / 2 = sum_j x_j w_j, with
         # w_j = (dt_j-1 + dt_j) / 2; an interval's sum is that of x w over its nodes, less
         # the half-segment its first node owes the interval before, plus the one the next
@@ -978,13 +987,30 @@ class _Grid:
         the last sample."""
         slope = np.diff(values, axis=1)
         slope /= np.diff(self.step_times)
-        if not hasattr(self, "dt_b"):      # each sample's time since its step's start
-            self.dt_b = self.t - np.repeat(self.step_times[:-1], self.n_grid)
         out = np.repeat(slope, self.n_grid, axis=1)
         out *= self.dt_b
         out += np.repeat(values[:, :-1], self.n_grid, axis=1)
         out[:, -1] = values[:, -1]
         return out
+
+
+_GRIDS: dict = {}
+_GRIDS_KEPT = 8
+
+
+def _grid_of(t: np.ndarray, rate: float) -> _Grid:
+    """The :class:`_Grid` of the grid ``t`` at ``rate``, kept for the next runs on the same
+    grid (a sweep's, the half-car runs of one cycle): its intervals depend on nothing else.
+    Found by the grid's content (an equality test costs a tenth of building it)."""
+    key = (t.size, float(t[0]), float(t[-1]), float(rate))
+    got = _GRIDS.get(key)
+    if got is not None and np.array_equal(got.t, t):
+        return got
+    got = _Grid(t.copy(), rate)
+    if len(_GRIDS) >= _GRIDS_KEPT:
+        _GRIDS.pop(next(iter(_GRIDS)), None)
+    _GRIDS[key] = got
+    return got
 
 
 def thermal_intervals(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
@@ -1000,24 +1026,23 @@ def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams) -> _Grid:
     intervals, the interval sums of the loss energy and the interval-mean conductances.
     ``prr``, ``poth``, ``fz`` (m, N) per distinct wheel, ``sp`` (1 or m, N) the speed's
     magnitude."""
-    g = _Grid(t, rate)
+    g = copy.copy(_grid_of(t, rate))              # the intervals, then this run's sums
     m, n, nk = prr.shape[0], t.size, g.nk
     mv = sp.shape[0]
     g.prr, g.poth = prr, poth
-    # the grid quantities whose interval sums or means the steps need, in one array:
-    # the rolling part of the loss and the rest, the load, |V|^q and sqrt|V| (once for all
-    # wheels when they share the speed)
-    x = np.empty((3 * m + 2 * mv, n))
-    x[:m], x[m:2 * m], x[2 * m:3 * m] = prr, poth, fz
-    vq, vs = x[3 * m:3 * m + mv], x[3 * m + mv:]
-    np.power(sp, prm.convection_exponent, out=vq)
-    np.sqrt(sp, out=vs)
-    s = g.sums(x)
-    g.E_rr, g.E_ot = s[:m], s[m:2 * m]
+    g.E_rr, g.E_ot = g.sums(prr), g.sums(poth)
     g.base = g.E_rr.sum(axis=1)
     g.E_ot_sum = g.E_ot.sum(axis=1)
-    means = s[2 * m:] / g.dur
-    fz_k, vq_k, vs_k = means[:m], means[m:m + mv], means[m + mv:]
+    fz_k = g.sums(fz)
+    fz_k /= g.dur
+    # |V|^q and sqrt|V| on the grid (once for all wheels when they share the speed)
+    pw = np.empty((2 * mv, n))
+    vq, vs = pw[:mv], pw[mv:]
+    np.power(sp, prm.convection_exponent, out=vq)
+    np.sqrt(sp, out=vs)
+    pw_k = g.sums(pw)
+    pw_k /= g.dur
+    vq_k, vs_k = pw_k[:mv], pw_k[mv:]
     # interval-mean conductances: the trapezoid of their grid values (they enter the balance
     # linearly, G theta; the means of V^q and sqrt(V) alone, put through the series
     # formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill). Only the
@@ -1064,27 +1089,47 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     multiplier scales: theta^+ = M theta + (s E_rr + E_ot) / dt (C/dt + G/2)^-1 e_1. M and
     the heat's coefficients depend on the interval only, so they are computed for all
     intervals at once, and the loop, the only part that cannot be vectorised (each
-    multiplier depends on the last state), does 20 float operations a step.
+    multiplier depends on the last state), does 20 float operations a step and keeps the
+    states.
     """
     st0 = states[0]
     m, nk = g.E_rr.shape
     hh = 0.5 * st0._fixed[2]
-    kt, kw = st0.c_t / g.dur, st0.c_w / g.dur
-    a11 = kt + 0.5 * g.g_out + hh
-    a22 = kw + hh + 0.5 * g.g_wa
-    b11 = kt - 0.5 * g.g_out - hh
-    b22 = kw - hh - 0.5 * g.g_wa
-    idet = 1.0 / (a11 * a22 - hh * hh)
     hh2 = hh * hh
-    q_t = a22 * idet / g.dur                     # heat -> th_t^+
-    q_w = hh * idet / g.dur                      # heat -> th_w^+
-    coef = np.stack([(a22 * b11 + hh2) * idet, (a22 + b22) * hh * idet,
-                     (a11 + b11) * hh * idet, (a11 * b22 + hh2) * idet,
-                     q_t * g.E_rr, q_t * g.E_ot, q_w * g.E_rr, q_w * g.E_ot], axis=1)
+    idt = 1.0 / g.dur
+    kt, kw = st0.c_t * idt, st0.c_w * idt
+    half_out, half_wa = 0.5 * g.g_out, 0.5 * g.g_wa
+    a11 = kt + half_out
+    a11 += hh
+    a22 = kw + half_wa
+    a22 += hh
+    b11 = kt - half_out
+    b11 -= hh
+    b22 = kw - half_wa
+    b22 -= hh
+    idet = a11 * a22
+    idet -= hh2
+    np.divide(1.0, idet, out=idet)
+    coef = np.empty((m, 8, nk))
+    q_t = a22 * idet
+    q_t *= idt                                   # heat -> th_t^+
+    q_w = idet * (hh * idt)                      # heat -> th_w^+
+    np.multiply(a22, b11, out=coef[:, 0])
+    coef[:, 0] += hh2
+    coef[:, 0] *= idet                           # M11 = (a22 b11 + hh^2) / det
+    np.multiply(kw, idet * (2.0 * hh), out=coef[:, 1])   # M12 = (a22 + b22) hh / det
+    np.multiply(kt, idet * (2.0 * hh), out=coef[:, 2])   # M21 = (a11 + b11) hh / det
+    np.multiply(a11, b22, out=coef[:, 3])
+    coef[:, 3] += hh2
+    coef[:, 3] *= idet                           # M22 = (a11 b22 + hh^2) / det
+    np.multiply(q_t, g.E_rr, out=coef[:, 4])
+    np.multiply(q_t, g.E_ot, out=coef[:, 5])
+    np.multiply(q_w, g.E_rr, out=coef[:, 6])
+    np.multiply(q_w, g.E_ot, out=coef[:, 7])
     coef = coef.tolist()                         # per wheel: 8 lists over the intervals
     exp = math.exp
-    lt, lw, ls = array.array("d"), array.array("d"), array.array("d")
-    app_t, app_w, app_s = lt.append, lw.append, ls.append
+    lt, lw = array.array("d"), array.array("d")
+    app_t, app_w = lt.append, lw.append
     consts = []
     for st in states:
         prm = st.params
@@ -1099,7 +1144,7 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
         xt = st._p_abs_per_K * st.r_t / p_ref
         xw = st._p_abs_per_K * st.r_w / p_ref
         na = -a_s
-        consts.append((ln_lead, a_s, p_g0))
+        consts.append((ln_lead, x0, xt, xw, beta_p, p_g0))
         for i in range(m):
             th_t = pt = st.th_t[0]
             th_w = pw = st.th_w[0]              # the previous state (none yet: the same)
@@ -1117,21 +1162,26 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
                 th_w = c * pt + d * pw + u * sc + v
                 app_t(th_t)
                 app_w(th_w)
-                app_s(sc)
     n_mode = len(states)
     TT = np.frombuffer(lt).reshape(n_mode, m, nk + 1)
     TW = np.frombuffer(lw).reshape(n_mode, m, nk + 1)
-    S = np.frombuffer(ls).reshape(n_mode, m, nk)
-    # what the steps give, every start at once (n_mode, m, n_k): the temperature factor's
-    # logarithm at the steps' midpoints (as in the loop), the heat the steps took in, the
-    # split of the extra loss (s - 1) P_rr by cause: ln s = ln f_T + ln f_p, each cause its
-    # share of the logarithm (exact, additive)
-    ln_lead = np.array([c[0] for c in consts])[:, None, None]
-    a_s = consts[0][1]
-    mid = TT[:, :, :-1] * 1.5
-    mid[:, :, 1:] -= 0.5 * TT[:, :, :-2]
-    mid[:, :, 0] -= 0.5 * TT[:, :, 0]
-    LN_FT = ln_lead - a_s * mid
+    # what the steps give, every start at once (n_mode, m, n_k): the multipliers again
+    # (vectorised: the same formulas on the same states; np.exp and np.power may differ
+    # from the loop's by an ulp), the temperature factor's logarithm, the heat the steps
+    # took in, the split of the extra loss (s - 1) P_rr by cause: ln s = ln f_T + ln f_p,
+    # each cause its share of the logarithm (exact, additive)
+    c = np.array(consts).T[:, :, None, None]                  # (6, n_mode, 1, 1)
+    a_s = st0.params.rr_sensitivity_per_K
+    mid_t = TT[:, :, :-1] * 1.5
+    mid_t[:, :, 1:] -= 0.5 * TT[:, :, :-2]
+    mid_t[:, :, 0] -= 0.5 * TT[:, :, 0]
+    mid_w = TW[:, :, :-1] * 1.5
+    mid_w[:, :, 1:] -= 0.5 * TW[:, :, :-2]
+    mid_w[:, :, 0] -= 0.5 * TW[:, :, 0]
+    LN_FT = c[0] - a_s * mid_t
+    x = c[1] + c[2] * mid_t + c[3] * mid_w
+    with np.errstate(invalid="ignore", divide="ignore"):
+        S = np.exp(LN_FT) * np.where(x > 0.0, np.power(x, c[4]), 1.0)
     LOSS = np.sum(S * g.E_rr, axis=2) + g.E_ot_sum
     EXTRA = (S - 1.0) * g.E_rr
     ln_s = np.log(S)
@@ -1144,7 +1194,7 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
         tt, tw = TT[mo], TW[mo]
         res = dict(tt=tt, tw=tw, s_k=S[mo], ln_ft=LN_FT[mo], loss=LOSS[mo],
                    extra_t=EXTRA_T[mo], extra_p=EXTRA_P[mo], ambient_K=st.ambient_K,
-                   r_t=st.r_t, r_w=st.r_w, p_g0=consts[mo][2], p_slope=st._p_abs_per_K)
+                   r_t=st.r_t, r_w=st.r_w, p_g0=consts[mo][5], p_slope=st._p_abs_per_K)
         if full[mo]:
             # energy bookkeeping of the steps (vectorised; the loop above is the steps)
             tm_ = 0.5 * (tt[:, 1:] + tt[:, :-1])
@@ -1259,7 +1309,7 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
     prr, poth, fz = ((x if everyone else x[pick]) for x in (prr_all, poth_all, fz_all))
     sp = np.abs(np.asarray(speed_mps, float))
     sp = sp.reshape(1, -1) if sp.ndim == 1 else sp.reshape(n_all, -1)[pick]
-    prm = params or ThermalParams()
+    prm = params or DEFAULT_PARAMS
     g = _grid_sums(t, rate, prr, poth, sp, fz, prm)
     g.rows, g.identity = rows, rows == list(range(n_all))
     states = [WheelThermal(1, c, iso_heat_W, pressure_exponent, prm) for c in conditions_list]
