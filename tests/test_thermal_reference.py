@@ -164,3 +164,35 @@ def test_run_outputs_are_the_former_ones():
     hb = s["thermal_heat_balance_J"]
     assert hb["stored_J"] == pytest.approx(float(np.sum(old.heat_stored_J)), rel=1e-10)
     assert hb["to_road_J"] == pytest.approx(float(np.sum(old.heat_to_road_J)), rel=1e-10)
+
+
+def test_multibody_samples_give_the_state_accessors():
+    """MultibodyThermal keeps the raw states at the output rows and derives the columns
+    afterwards, vectorised: each column equals WheelThermal's scalar accessor of that row's
+    state (tread_temp_K, gas_temp_K, pressure_Pa, scale), exactly."""
+    from types import SimpleNamespace
+
+    wt = tm.WheelThermal(4, tm.ThermalConditions(ambient_c=-7.0, tyre_start_c=-3.0), 1900.0,
+                         -0.4)
+    tyres = SimpleNamespace(loss_energy_J=np.zeros(4), fz_N=np.array([5200.0, 5100.0, 4300.0,
+                                                                      4400.0]),
+                            rr_scale=np.ones(4))
+    hook = tm.MultibodyThermal(wt, 0.004, 5)
+    hook.start(tyres)
+    expected = []
+    for step in range(1, 40001):          # 160 s
+        tyres.loss_energy_J += 0.004 * np.array([400.0, 420.0, 300.0, 310.0]) * (
+            1.0 + 0.5 * math.sin(step / 300.0))
+        if step % 250 == 0:           # an output row
+            hook.sample()
+            expected.append([(wt.tread_temp_K(i) - 273.15, wt.gas_temp_K(i) - 273.15,
+                              wt.pressure_Pa(i) / 1e3, wt.scale[i]) for i in range(4)])
+        if step == hook.next_step:
+            hook.update(step, tyres, 20.0 + 5.0 * math.sin(step / 700.0))
+    assert wt.th_t[0] > 4.0 + 1.0 and len(expected) == 160       # it warmed up
+    cols = hook.columns(CORNERS)
+    exp = np.array(expected)                          # (rows, wheel, quantity)
+    for i, c in enumerate(CORNERS):
+        for j, name in enumerate((f"tread_temp_{c}_degC", f"gas_temp_{c}_degC",
+                                  f"inflation_pressure_{c}_kPa", f"rr_scale_{c}")):
+            np.testing.assert_array_equal(cols[name], exp[:, i, j], err_msg=name)

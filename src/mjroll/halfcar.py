@@ -345,7 +345,7 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         t_th = time.perf_counter()
         cols.update(series_columns(tser, back))
         thermal_wall += time.perf_counter() - t_th
-    frame = pd.DataFrame(cols)
+    frame = pd.DataFrame(cols, copy=False)
     if tser is None:
         by_wheel = {c: float(trapezoid(loss[i], t)) for i, c in enumerate(CORNERS)}
     else:   # the thermal model's heat input: the segment sums with the multiplier held

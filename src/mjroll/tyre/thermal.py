@@ -62,6 +62,7 @@ import copy
 import functools
 import math
 from dataclasses import asdict, dataclass, replace
+from types import SimpleNamespace
 
 import numpy as np
 
@@ -1021,56 +1022,89 @@ def thermal_intervals(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
     return np.concatenate(([0], np.cumsum(k[1:] != k[:-1]))).astype(np.int64)
 
 
+class _SpeedPart:
+    """What the thermal steps need of a speed trace on a grid, independent of the loads and
+    the losses: the interval means of |V|^q and sqrt|V| and of the sidewall conductance
+    G_side (per speed row), and the grid values that the tread conductance combines with
+    the road's (sqrt|V| and h A_tread)."""
+
+    def __init__(self, g: _Grid, sp: np.ndarray, prm: ThermalParams):
+        mv, n = sp.shape
+        self.sp = sp
+        g_sc = prm.fixed_conductances()[1]
+        x = np.empty((3 * mv, n))
+        vq, vs, side = x[:mv], x[mv:2 * mv], x[2 * mv:]
+        np.power(sp, prm.convection_exponent, out=vq)
+        np.sqrt(sp, out=vs)
+        h = vq * prm.convection_beta
+        h += prm.h0_W_per_m2K
+        g_sa = h * prm.side_area_m2
+        np.multiply(g_sa, g_sc, out=side)
+        g_sa += g_sc
+        side /= g_sa                              # G_side = G_sc h A_s / (G_sc + h A_s)
+        h *= prm.tread_area_m2
+        self.vs, self.h_at = vs, h                # sqrt|V|, h A_tread on the grid
+        k = g.sums(x)
+        k /= g.dur
+        self.vq_k, self.vs_k, self.side_k = k[:mv], k[mv:2 * mv], k[2 * mv:]
+
+
+_SPEEDS: dict = {}
+
+
+def _speed_part(g: _Grid, sp: np.ndarray, prm: ThermalParams) -> _SpeedPart:
+    """The :class:`_SpeedPart` of ``sp`` on ``g``, kept for the next runs on the same trace
+    (the half-car follows its cycle's speed trace exactly: every run of a cycle, a sweep's
+    alignments and vehicles, shares it). Found by content, as :func:`_grid_of`."""
+    key = (id(g), id(prm), sp.shape)
+    got = _SPEEDS.get(key)
+    if got is not None and got.grid is g and got.prm is prm and np.array_equal(got.part.sp, sp):
+        return got.part
+    part = _SpeedPart(g, sp.copy(), prm)
+    if len(_SPEEDS) >= _GRIDS_KEPT:
+        _SPEEDS.pop(next(iter(_SPEEDS)), None)
+    # the grid and the parameters are kept alive with the entry, so their ids stay theirs
+    _SPEEDS[key] = SimpleNamespace(grid=g, prm=prm, part=part)
+    return part
+
+
 def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams) -> _Grid:
     """The grid's part of :func:`integrate_modes`, shared by every start: the thermal
     intervals, the interval sums of the loss energy and the interval-mean conductances.
     ``prr``, ``poth``, ``fz`` (m, N) per distinct wheel, ``sp`` (1 or m, N) the speed's
     magnitude."""
-    g = copy.copy(_grid_of(t, rate))              # the intervals, then this run's sums
-    m, n, nk = prr.shape[0], t.size, g.nk
-    mv = sp.shape[0]
+    g0 = _grid_of(t, rate)
+    g = copy.copy(g0)                             # the intervals, then this run's sums
+    m, nk = prr.shape[0], g.nk
     g.prr, g.poth = prr, poth
     g.E_rr, g.E_ot = g.sums(prr), g.sums(poth)
     g.base = g.E_rr.sum(axis=1)
     g.E_ot_sum = g.E_ot.sum(axis=1)
     fz_k = g.sums(fz)
     fz_k /= g.dur
-    # |V|^q and sqrt|V| on the grid (once for all wheels when they share the speed)
-    pw = np.empty((2 * mv, n))
-    vq, vs = pw[:mv], pw[mv:]
-    np.power(sp, prm.convection_exponent, out=vq)
-    np.sqrt(sp, out=vs)
-    pw_k = g.sums(pw)
-    pw_k /= g.dur
-    vq_k, vs_k = pw_k[:mv], pw_k[mv:]
+    v = _speed_part(g0, sp, prm)
     # interval-mean conductances: the trapezoid of their grid values (they enter the balance
     # linearly, G theta; the means of V^q and sqrt(V) alone, put through the series
     # formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill). Only the
-    # series combination G_out needs the grid: the wheel's and the road's conductances are
-    # linear in V^q and sqrt(V); the load enters through a(Fz)^(1/2) ~ Fz^(1/6), taken at
-    # the interval's mean load (the load changes by a few per cent within an interval).
-    g_tc, g_sc, _, _, wheel_ha = prm.fixed_conductances()
+    # series combinations G_tread and G_side need the grid: the wheel's and the road's
+    # conductances are linear in V^q and sqrt(V); the load enters through a(Fz)^(1/2) ~
+    # Fz^(1/6), taken at the interval's mean load (the load changes by a few per cent
+    # within an interval).
+    g_tc, _, _, _, wheel_ha = prm.fixed_conductances()
     road_k = (4.0 * TREAD_WIDTH_M * prm.tread_net_fraction * prm.effusivity_pair
               * np.sqrt(contact_half_length_m(fz_k, prm) / (2.0 * math.pi)))   # (m, n_k)
-    h = vq * prm.convection_beta
-    h += prm.h0_W_per_m2K
-    y = np.empty((m + mv, n))                     # G_tread per wheel, G_side per speed
-    g_sa = h * prm.side_area_m2
-    np.multiply(g_sa, g_sc, out=y[m:])
-    g_sa += g_sc
-    y[m:] /= g_sa                                 # G_side = G_sc h A_s / (G_sc + h A_s)
     g_surf = g.held(road_k)
-    g_surf *= vs
-    h *= prm.tread_area_m2
-    g_surf += h                                   # h A_t + G_road
-    np.multiply(g_surf, g_tc, out=y[:m])
+    g_surf *= v.vs
+    g_surf += v.h_at                              # h A_t + G_road
+    y = g_surf * g_tc
     g_surf += g_tc
-    y[:m] /= g_surf                               # G_tread = G_tc G_surf / (G_tc + G_surf)
+    y /= g_surf                                   # G_tread = G_tc G_surf / (G_tc + G_surf)
     y = g.sums(y)
     y /= g.dur
-    g.g_out = y[:m] + y[m:]
-    h_k = prm.h0_W_per_m2K + prm.convection_beta * vq_k
-    g.g_road = np.broadcast_to(road_k * vs_k, (m, nk))
+    y += v.side_k
+    g.g_out = y
+    h_k = prm.h0_W_per_m2K + prm.convection_beta * v.vq_k
+    g.g_road = np.broadcast_to(road_k * v.vs_k, (m, nk))
     g.g_ta = np.broadcast_to(h_k * prm.tread_area_m2, (m, nk))
     surf = g.g_ta + g.g_road
     g.g_tread = g_tc * surf / (g_tc + surf)
@@ -1368,21 +1402,37 @@ class MultibodyThermal:
         self.update(step, tyres, speed_mps)
 
     def sample(self) -> None:
+        """Keep the state of an output row (the temperatures above ambient and the
+        multipliers as they are; :meth:`columns` derives the outputs from them: this runs
+        at the output rate, 10 Hz of simulated time)."""
         wt = self.wt
-        row = []
-        for i in range(wt.n):
-            row += [wt.tread_temp_K(i) - ZERO_C_K, wt.gas_temp_K(i) - ZERO_C_K,
-                    wt.pressure_Pa(i) / 1e3, wt.scale[i]]
-        self.samples.append(tuple(row))
+        self.samples.append((*wt.th_t, *wt.th_w, *wt.scale))
 
     def columns(self, wheels=WHEEL_NAMES) -> dict:
-        """The sampled states as time-series columns (the names of :func:`series_columns`)."""
-        a = np.array(self.samples, dtype=float).reshape(len(self.samples), len(wheels), 4)
+        """The sampled states as time-series columns (the names of :func:`series_columns`):
+        the formulas of :class:`WheelThermal`'s ``tread_temp_K``, ``gas_temp_K`` and
+        ``pressure_Pa``, on the whole series."""
+        wt = self.wt
+        n = wt.n
+        a = np.array(self.samples, dtype=float).reshape(len(self.samples), 3, n).T.copy()
+        tt, tw, sc = a[:, 0], a[:, 1], a[:, 2]            # (n, rows) each
+        r_t_tt, r_w_tw = wt.r_t * tt, wt.r_w * tw
+        gas = r_t_tt + wt.ambient_K
+        gas += r_w_tw                                     # T_amb + r_t th_t + r_w th_w
+        gas -= ZERO_C_K
+        press = r_t_tt + r_w_tw                           # th_g
+        press += wt.ambient_K
+        press *= wt._p_abs_per_K
+        press -= P_ATM_PA
+        press /= 1e3
+        tread = tt + wt.ambient_K
+        tread -= ZERO_C_K
         out = {}
         for i, w in enumerate(wheels):
-            for j, name in enumerate((f"tread_temp_{w}_degC", f"gas_temp_{w}_degC",
-                                      f"inflation_pressure_{w}_kPa", f"rr_scale_{w}")):
-                out[name] = np.ascontiguousarray(a[:, i, j])
+            out[f"tread_temp_{w}_degC"] = tread[i]
+            out[f"gas_temp_{w}_degC"] = gas[i]
+            out[f"inflation_pressure_{w}_kPa"] = press[i]
+            out[f"rr_scale_{w}"] = sc[i]
         return out
 
     def heat_balance(self) -> dict:
