@@ -1,24 +1,33 @@
 """What the tyre thermal model (mjroll.tyre.thermal) adds to a run: half-car and multibody.
 
-    .venv/bin/python benchmarks/bench_thermal.py [--cycle ftp75] [--repeat 15] [--multibody]
+    .venv/bin/python benchmarks/bench_thermal.py [--cycles nedc ftp75] [--repeat 21]
+        [--multibody] [--mb-cycle nedc] [--mb-repeat 3]
 
-Goal (issue 14): at most 5 % more time than the same run with ``thermal="off"``.
+Goal (issue 14): a run with the thermal model (a cold start, the default) takes at most
+5 % more time than the same run with ``thermal="off"``.
 
-Half-car: ``--repeat`` pairs of runs (off, cold) alternate, so the load of the shared
-machine hits both alike; each run's CPU time (``time.process_time``) is taken, and the
-figure is the ratio of the medians. Each cold run also reports the time spent inside the
-thermal code (``summary["thermal_wall_time_s"]``: the model's integration of the cold run
-and its warm counterfactual, and run.thermal_outcomes), printed as a share of the rest.
+Each model runs ``--repeat`` pairs (off, cold) that alternate, so the load of the shared
+machine hits both alike, after one untimed pair (the first run of a process fills the
+caches of the tyre tables and calibrations, for both modes alike). Each run's CPU time of
+this process (``time.process_time``: robust to the other jobs of a shared machine; the runs
+are single-threaded) is taken. The OVERHEAD is the ratio of the minima (the least
+disturbed run of each mode), minus 1; the ratio of the medians is printed beside it. The
+thermal code's own time (``summary["thermal_wall_time_s"]``: the model's integration of
+the run and its counterfactual, the time-series columns and ``run.thermal_outcomes``)
+is printed as a share of the off run.
 
-Multibody (``--multibody``): one run off, one cold, of the cycle; the simulation loop's
-time (duration / real-time factor) and the thermal code's time outside the loop.
+``--first``: also the first half-car run of a fresh process per mode (imports, tables and
+caches included: what a single ``mjroll run`` pays), one subprocess per mode and repeat.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import statistics
+import subprocess
+import sys
 import time
 
 
@@ -28,51 +37,88 @@ def cpu(fn):
     return time.process_time() - t0, out
 
 
+def pairs(run, repeat: int):
+    """(off CPU times, cold CPU times, thermal code's own times, last cold summary)."""
+    run("off")
+    run("cold")
+    off, cold, own = [], [], []
+    s = None
+    for _ in range(repeat):
+        t_off, _ = cpu(lambda: run("off"))
+        t_cold, r = cpu(lambda: run("cold"))
+        off.append(t_off)
+        cold.append(t_cold)
+        s = r.summary
+        own.append(s["thermal_wall_time_s"])
+    return off, cold, own, s
+
+
+def report(label: str, off, cold, own, s) -> dict:
+    r_min = min(cold) / min(off) - 1.0
+    r_med = statistics.median(cold) / statistics.median(off) - 1.0
+    share = min(own) / min(off)
+    print(f"{label}: CPU per run, min of {len(off)}: thermal off {min(off) * 1e3:.1f} ms, "
+          f"cold start {min(cold) * 1e3:.1f} ms: OVERHEAD {r_min * 100:+.1f} % "
+          f"(goal <= 5 %; medians {statistics.median(off) * 1e3:.1f} / "
+          f"{statistics.median(cold) * 1e3:.1f} ms: {r_med * 100:+.1f} %); thermal code's own "
+          f"time {min(own) * 1e3:.2f} ms = {share * 100:.1f} % of the off run")
+    print(f"  cold start {s['rolling_loss_J'] / 1e3:.1f} kJ, warm "
+          f"{s['rolling_loss_warm_J'] / 1e3:.1f} kJ, thermal off "
+          f"{s['rolling_loss_thermal_off_J'] / 1e3:.1f} kJ")
+    return {"min_ratio": r_min, "median_ratio": r_med, "own_share": share}
+
+
+_FIRST = """
+import time, sys
+t0 = time.process_time()
+from mjroll.run import run_cycle
+r = run_cycle(sys.argv[1], "halfcar", thermal=sys.argv[2])
+print(time.process_time() - t0)
+"""
+
+
+def first_runs(cycle: str, repeat: int) -> None:
+    times = {"off": [], "cold": []}
+    for _ in range(repeat):
+        for mode in times:
+            out = subprocess.run([sys.executable, "-c", _FIRST, cycle, mode], check=True,
+                                 capture_output=True, text=True).stdout
+            times[mode].append(float(out.split()[-1]))
+    off, cold = min(times["off"]), min(times["cold"])
+    print(f"half-car {cycle}, first run of a fresh process (imports and caches included), "
+          f"CPU min of {repeat}: off {off:.3f} s, cold {cold:.3f} s: OVERHEAD "
+          f"{(cold / off - 1) * 100:+.1f} %")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--cycle", default="ftp75")
-    ap.add_argument("--repeat", type=int, default=15)
+    ap.add_argument("--cycles", nargs="*", default=["nedc", "ftp75"])
+    ap.add_argument("--repeat", type=int, default=21)
     ap.add_argument("--multibody", action="store_true")
+    ap.add_argument("--mb-cycle", default="nedc")
+    ap.add_argument("--mb-repeat", type=int, default=3)
+    ap.add_argument("--first", type=int, default=0, metavar="N",
+                    help="also N fresh-process first runs per mode (half-car, first cycle)")
+    ap.add_argument("--json", action="store_true", help="also print the ratios as JSON")
     args = ap.parse_args()
 
     from mjroll.run import run_cycle
 
     load = os.getloadavg()
     print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} at the start")
-    run_cycle(args.cycle, "halfcar")            # warm the caches (tables, calibrations)
-    run_cycle(args.cycle, "halfcar", thermal="off")
-    off, cold, share = [], [], []
-    for _ in range(args.repeat):
-        t_off, _ = cpu(lambda: run_cycle(args.cycle, "halfcar", thermal="off"))
-        t_cold, r = cpu(lambda: run_cycle(args.cycle, "halfcar", thermal="cold"))
-        off.append(t_off)
-        cold.append(t_cold)
-        th = r.summary["thermal_wall_time_s"]
-        share.append(th / (r.summary["wall_time_s"] - th))
-    m_off, m_cold = statistics.median(off), statistics.median(cold)
-    print(f"half-car {args.cycle}: CPU per run, median of {args.repeat}: thermal off "
-          f"{m_off * 1e3:.1f} ms, cold start {m_cold * 1e3:.1f} ms: OVERHEAD "
-          f"{(m_cold / m_off - 1) * 100:+.1f} % (goal <= 5 %); thermal code's own share "
-          f"{statistics.median(share) * 100:.1f} % (min {min(share) * 100:.1f} %)")
-    print(f"  cold start: {r.summary['rolling_loss_J'] / 1e3:.1f} kJ, warm "
-          f"{r.summary['rolling_loss_warm_J'] / 1e3:.1f} kJ, thermal off "
-          f"{r.summary['rolling_loss_thermal_off_J'] / 1e3:.1f} kJ")
-
+    out = {}
+    for cycle in args.cycles:
+        res = pairs(lambda mode, c=cycle: run_cycle(c, "halfcar", thermal=mode), args.repeat)
+        out[f"halfcar_{cycle}"] = report(f"half-car {cycle}", *res)
     if args.multibody:
-        rs = {}
-        for mode in ("off", "cold"):
-            rs[mode] = run_cycle(args.cycle, "multibody", thermal=mode).summary
-        loop = {m: s["duration_s"] / s["real_time_factor"] for m, s in rs.items()}
-        th = rs["cold"]["thermal_wall_time_s"]
-        print(f"multibody {args.cycle}: loop {loop['off']:.1f} s off, {loop['cold']:.1f} s cold "
-              f"(real-time factor {rs['off']['real_time_factor']:.1f} / "
-              f"{rs['cold']['real_time_factor']:.1f}): loop OVERHEAD "
-              f"{(loop['cold'] / loop['off'] - 1) * 100:+.1f} %, plus {th:.3f} s of thermal "
-              f"code after the loop ({th / loop['off'] * 100:.2f} %)")
-        print(f"  cold start: {rs['cold']['rolling_loss_J'] / 1e3:.1f} kJ, warm "
-              f"{rs['cold']['rolling_loss_warm_J'] / 1e3:.1f} kJ, thermal off "
-              f"{rs['cold']['rolling_loss_thermal_off_J'] / 1e3:.1f} kJ (the off run: "
-              f"{rs['off']['rolling_loss_J'] / 1e3:.1f} kJ)")
+        cycle = args.mb_cycle
+        res = pairs(lambda mode: run_cycle(cycle, "multibody", thermal=mode), args.mb_repeat)
+        out[f"multibody_{cycle}"] = report(f"multibody {cycle}", *res)
+    if args.first:
+        first_runs((args.cycles or ["ftp75"])[0], args.first)
+    print(f"load average {os.getloadavg()[0]:.2f} at the end")
+    if args.json:
+        print(json.dumps(out))
 
 
 if __name__ == "__main__":

@@ -319,6 +319,12 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
                                    rrc=feasibility.tyre_rrc(tyre))
     if not allow:
         feas.raise_if_infeasible()
+    # The conventional reference first: it is independent of the model, and the tyre
+    # evaluation's temporaries (several MB) are then freed before the model's results
+    # exist, so a run's peak memory (and the pages the allocator fetches anew each run:
+    # about 2 ms of an FTP-75 half-car run) does not grow with what the model returns.
+    exact = bool(opts.get("tyre_exact"))
+    t_ref, series, conv_by_wheel = conventional_reference(cyc, veh, tyre, exact=exact)
     try:
         res = func(cyc, veh, tyre, align, opts)
     except InfeasibleError:
@@ -340,8 +346,6 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
     flags, by_cause = feasibility.combine_flags(t.size, feas.flags_at(t), model_flags)
     ts["infeasible"] = flags
 
-    exact = bool(opts.get("tyre_exact"))
-    t_ref, series, conv_by_wheel = conventional_reference(cyc, veh, tyre, exact=exact)
     for c in CORNERS:
         frr, loss = series[c]
         ts[f"rolling_resistance_conv_{c}_N"] = np.interp(t, t_ref, frr)
