@@ -1256,32 +1256,35 @@ def cumulative_loss_J(index, series: dict, weights=None) -> dict:
     first = next(iter(series.values()))[0]
     g = first._grid
     n = g.t.size
-    w = np.zeros(first._tt.shape[0])
-    np.add.at(w, g.rows, 1.0 if weights is None else np.asarray(weights, float))
+    m = first._tt.shape[0]
+    w = np.bincount(g.rows, None if weights is None else np.asarray(weights, float),
+                    minlength=m).astype(float)
     idx = np.minimum(np.atleast_1d(np.asarray(index, dtype=np.int64)), n - 1)
     q = np.searchsorted(g.starts, idx, side="right") - 1
     # the part of an interval before each sample (its segments a .. i-1), per wheel: the
     # same for every series
-    part_rr = np.zeros((w.size, idx.size))
-    part_ot = np.zeros((w.size, idx.size))
-    for j, (i, qj) in enumerate(zip(idx.tolist(), q.tolist())):
-        a = int(g.starts[qj])
+    part_rr = np.zeros((m, idx.size))
+    part_ot = np.zeros((m, idx.size))
+    for j, (i, a) in enumerate(zip(idx.tolist(), g.starts[q].tolist())):
         if a < i < n - 1:
             part_rr[:, j] = (g.prr[:, a:i] + g.prr[:, a + 1:i + 1]) @ g.hdt[a:i]
             part_ot[:, j] = (g.poth[:, a:i] + g.poth[:, a + 1:i + 1]) @ g.hdt[a:i]
-    end = idx == n - 1
-    q_end = np.where(end, g.starts.size, q)
-    out = {}
-    for name, (ser, scaled) in series.items():
+    q_end = np.where(idx == n - 1, g.starts.size, q)
+    # every series at once: its multipliers (ones for the unscaled), the wheels' weighted
+    # interval energies, their running sums from the start
+    names = list(series)
+    s3 = np.ones((len(names), m, g.nk))
+    for r, name in enumerate(names):
+        ser, scaled = series[name]
         if scaled:
-            whole = np.cumsum(w @ (ser._s_k * g.E_rr + g.E_ot))
-            s_q = ser._s_k[:, q]
-        else:
-            whole = np.cumsum(w @ (g.E_rr + g.E_ot))
-            s_q = 1.0
-        whole = np.concatenate(([0.0], whole))
-        out[name] = whole[q_end] + w @ (s_q * part_rr + part_ot)
-    return out
+            s3[r] = ser._s_k
+    w_col = w[:, None]
+    whole = np.zeros((len(names), g.nk + 1))
+    np.cumsum(np.einsum("smk,mk->sk", s3, g.E_rr * w_col) + w @ g.E_ot, axis=1,
+              out=whole[:, 1:])
+    got = (whole[:, q_end] + np.einsum("smj,mj->sj", s3[:, :, q], part_rr * w_col)
+           + w @ part_ot)
+    return dict(zip(names, got))
 
 
 def integrate(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions: ThermalConditions,
