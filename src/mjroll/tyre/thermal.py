@@ -1197,8 +1197,8 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
                 app_t(th_t)
                 app_w(th_w)
     n_mode = len(states)
-    TT = np.frombuffer(lt).reshape(n_mode, m, nk + 1)
-    TW = np.frombuffer(lw).reshape(n_mode, m, nk + 1)
+    X = np.frombuffer(lt + lw).reshape(2, n_mode, m, nk + 1)     # tread, wheel
+    TT, TW = X[0], X[1]
     # what the steps give, every start at once (n_mode, m, n_k): the multipliers again
     # (vectorised: the same formulas on the same states; np.exp and np.power may differ
     # from the loop's by an ulp), the temperature factor's logarithm, the heat the steps
@@ -1206,20 +1206,20 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     # each cause its share of the logarithm (exact, additive)
     c = np.array(consts).T[:, :, None, None]                  # (6, n_mode, 1, 1)
     a_s = st0.params.rr_sensitivity_per_K
-    mid_t = TT[:, :, :-1] * 1.5
-    mid_t[:, :, 1:] -= 0.5 * TT[:, :, :-2]
-    mid_t[:, :, 0] -= 0.5 * TT[:, :, 0]
-    mid_w = TW[:, :, :-1] * 1.5
-    mid_w[:, :, 1:] -= 0.5 * TW[:, :, :-2]
-    mid_w[:, :, 0] -= 0.5 * TW[:, :, 0]
+    mid = X[..., :-1] * 1.5                                   # the steps' midpoints
+    mid[..., 1:] -= 0.5 * X[..., :-2]
+    mid[..., 0] -= 0.5 * X[..., 0]
+    mid_t, mid_w = mid[0], mid[1]
     LN_FT = c[0] - a_s * mid_t
     x = c[1] + c[2] * mid_t + c[3] * mid_w
     with np.errstate(invalid="ignore", divide="ignore"):
-        S = np.exp(LN_FT) * np.where(x > 0.0, np.power(x, c[4]), 1.0)
-    LOSS = np.sum(S * g.E_rr, axis=2) + g.E_ot_sum
-    EXTRA = (S - 1.0) * g.E_rr
-    ln_s = np.log(S)
-    with np.errstate(invalid="ignore", divide="ignore"):
+        if x.min() > 0.0:
+            S = np.exp(LN_FT) * np.power(x, c[4])
+        else:
+            S = np.exp(LN_FT) * np.where(x > 0.0, np.power(x, c[4]), 1.0)
+        LOSS = np.sum(S * g.E_rr, axis=2) + g.E_ot_sum
+        EXTRA = (S - 1.0) * g.E_rr
+        ln_s = np.log(S)
         share_t = np.where(np.abs(ln_s) > 1e-15, LN_FT / ln_s, 0.5)
     EXTRA_T = np.sum(EXTRA * share_t, axis=2)
     EXTRA_P = np.sum(EXTRA, axis=2) - EXTRA_T
@@ -1287,6 +1287,23 @@ def cumulative_loss_J(index, series: dict, weights=None) -> dict:
     return dict(zip(names, got))
 
 
+_STARTS: dict = {}
+
+
+def _start_state(conditions: ThermalConditions, iso_heat_W: float, pressure_exponent: float,
+                 prm: ThermalParams) -> WheelThermal:
+    """A one-wheel :class:`WheelThermal` at its start, for its constants (:func:`_chains`
+    reads it, never steps it): kept per conditions, tyre and parameters."""
+    key = (conditions, iso_heat_W, pressure_exponent, id(prm))
+    got = _STARTS.get(key)
+    if got is None or got.params is not prm:
+        got = WheelThermal(1, conditions, iso_heat_W, pressure_exponent, prm)
+        if len(_STARTS) >= 64:
+            _STARTS.pop(next(iter(_STARTS)), None)
+        _STARTS[key] = got
+    return got
+
+
 def integrate(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions: ThermalConditions,
               iso_heat_W: float, pressure_exponent: float,
               params: ThermalParams | None = None) -> ThermalSeries:
@@ -1349,7 +1366,8 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
     prm = params or DEFAULT_PARAMS
     g = _grid_sums(t, rate, prr, poth, sp, fz, prm)
     g.rows, g.identity = rows, rows == list(range(n_all))
-    states = [WheelThermal(1, c, iso_heat_W, pressure_exponent, prm) for c in conditions_list]
+    states = [_start_state(c, float(iso_heat_W), float(pressure_exponent), prm)
+              for c in conditions_list]
     full = [True] * len(conditions_list) if full is None else [bool(f) for f in full]
     return [ThermalSeries(g, chain) for chain in _chains(g, states, full)]
 
