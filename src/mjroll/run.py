@@ -25,6 +25,7 @@ be called in worker processes.
 
 from __future__ import annotations
 
+import functools
 import importlib
 import math
 import time
@@ -422,6 +423,7 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
     return RunResult(summary=summary, timeseries=ts, vehicle=veh)
 
 
+@functools.lru_cache(maxsize=256)
 def _phase_key(name: str) -> str:
     import re
     return re.sub(r"[^A-Za-z0-9]+", "_", str(name).strip().lower()).strip("_")

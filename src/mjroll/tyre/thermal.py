@@ -1351,9 +1351,11 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
     # the distinct wheels (an axle's two wheels driving straight share their inputs)
     rows: list[int] = []
     pick: list[int] = []
+    head = slice(0, 64)                 # most distinct rows differ there: a quick reject
     for i in range(n_all):
         for j, q in enumerate(pick):
-            if all(np.array_equal(x[i], x[q]) for x in (prr_all, poth_all, v_all, fz_all)):
+            if all(np.array_equal(x[i, head], x[q, head]) for x in (prr_all, fz_all)) and all(
+                    np.array_equal(x[i], x[q]) for x in (prr_all, poth_all, v_all, fz_all)):
                 rows.append(j)
                 break
         else:
