@@ -68,6 +68,26 @@ def report(label: str, off, cold, own, s) -> dict:
     return {"min_ratio": r_min, "median_ratio": r_med, "own_share": share}
 
 
+def hook_timer() -> dict:
+    """Accumulate the time of MultibodyThermal's methods that the loop calls (wall clock:
+    a CPU clock's read costs more than the shortest of them)."""
+    from mjroll.tyre import thermal as tm
+
+    acc = {"update": 0.0, "sample": 0.0, "columns": 0.0}
+    for name in acc:
+        fn = getattr(tm.MultibodyThermal, name)
+
+        def timed(self, *a, _fn=fn, _name=name, **k):
+            t0 = time.perf_counter()
+            try:
+                return _fn(self, *a, **k)
+            finally:
+                acc[_name] += time.perf_counter() - t0
+
+        setattr(tm.MultibodyThermal, name, timed)
+    return acc
+
+
 _FIRST = """
 import time, sys
 t0 = time.process_time()
@@ -112,8 +132,17 @@ def main() -> None:
         out[f"halfcar_{cycle}"] = report(f"half-car {cycle}", *res)
     if args.multibody:
         cycle = args.mb_cycle
+        hook = hook_timer()
         res = pairs(lambda mode: run_cycle(cycle, "multibody", thermal=mode), args.mb_repeat)
         out[f"multibody_{cycle}"] = report(f"multibody {cycle}", *res)
+        # the hook's own time inside the loop (per cold run): robust where the whole runs'
+        # ratio is not (a few runs of 10 s on a shared machine)
+        per_run = {k: v / (args.mb_repeat + 1) for k, v in hook.items()}
+        inside = sum(per_run.values())
+        print(f"  thermal hook inside the loop per cold run: {inside * 1e3:.1f} ms = "
+              f"{inside / min(res[0]) * 100:.2f} % of the off run (" + ", ".join(
+                  f"{k} {v * 1e3:.1f} ms" for k, v in per_run.items()) + ")")
+        out[f"multibody_{cycle}"]["hook_share"] = inside / min(res[0])
     if args.first:
         first_runs((args.cycles or ["ftp75"])[0], args.first)
     print(f"load average {os.getloadavg()[0]:.2f} at the end")
