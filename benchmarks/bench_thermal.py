@@ -11,7 +11,8 @@ machine hits both alike, after one untimed pair (the first run of a process fill
 caches of the tyre tables and calibrations, for both modes alike). Each run's CPU time of
 this process (``time.process_time``: robust to the other jobs of a shared machine; the runs
 are single-threaded) is taken. The OVERHEAD is the ratio of the minima (the least
-disturbed run of each mode), minus 1; the ratio of the medians is printed beside it. The
+disturbed run of each mode), minus 1; the ratio of the medians and the median of the
+pairs' ratios (each pair ran back to back) are printed beside it. The
 thermal code's own time (``summary["thermal_wall_time_s"]``: the model's integration of
 the run and its counterfactual, the time-series columns and ``run.thermal_outcomes``)
 is printed as a share of the off run.
@@ -56,16 +57,19 @@ def pairs(run, repeat: int):
 def report(label: str, off, cold, own, s) -> dict:
     r_min = min(cold) / min(off) - 1.0
     r_med = statistics.median(cold) / statistics.median(off) - 1.0
+    r_pair = statistics.median(c / o for c, o in zip(cold, off)) - 1.0
     share = min(own) / min(off)
     print(f"{label}: CPU per run, min of {len(off)}: thermal off {min(off) * 1e3:.1f} ms, "
           f"cold start {min(cold) * 1e3:.1f} ms: OVERHEAD {r_min * 100:+.1f} % "
           f"(goal <= 5 %; medians {statistics.median(off) * 1e3:.1f} / "
-          f"{statistics.median(cold) * 1e3:.1f} ms: {r_med * 100:+.1f} %); thermal code's own "
-          f"time {min(own) * 1e3:.2f} ms = {share * 100:.1f} % of the off run")
+          f"{statistics.median(cold) * 1e3:.1f} ms: {r_med * 100:+.1f} %; median of the "
+          f"pairs' ratios {r_pair * 100:+.1f} %); thermal code's own time "
+          f"{min(own) * 1e3:.2f} ms = {share * 100:.1f} % of the off run")
     print(f"  cold start {s['rolling_loss_J'] / 1e3:.1f} kJ, warm "
           f"{s['rolling_loss_warm_J'] / 1e3:.1f} kJ, thermal off "
           f"{s['rolling_loss_thermal_off_J'] / 1e3:.1f} kJ")
-    return {"min_ratio": r_min, "median_ratio": r_med, "own_share": share}
+    return {"min_ratio": r_min, "median_ratio": r_med, "pair_ratio": r_pair,
+            "own_share": share}
 
 
 def hook_timer() -> dict:

@@ -322,8 +322,9 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
         feas.raise_if_infeasible()
     # The conventional reference first: it is independent of the model, and the tyre
     # evaluation's temporaries (several MB) are then freed before the model's results
-    # exist, so a run's peak memory (and the pages the allocator fetches anew each run:
-    # about 2 ms of an FTP-75 half-car run) does not grow with what the model returns.
+    # exist, so a run's peak memory, and the pages the allocator fetches anew each run,
+    # do not grow with what the model returns (computed after a half-car run with the
+    # thermal model, it fetched 440 pages more than after one without: 1-2 ms on FTP-75).
     exact = bool(opts.get("tyre_exact"))
     t_ref, series, conv_by_wheel = conventional_reference(cyc, veh, tyre, exact=exact)
     try:

@@ -1123,7 +1123,7 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     multiplier scales: theta^+ = M theta + (s E_rr + E_ot) / dt (C/dt + G/2)^-1 e_1. M and
     the heat's coefficients depend on the interval only, so they are computed for all
     intervals at once, and the loop, the only part that cannot be vectorised (each
-    multiplier depends on the last state), does 20 float operations a step and keeps the
+    multiplier depends on the last state), does about 25 float operations a step and keeps the
     states.
     """
     st0 = states[0]
