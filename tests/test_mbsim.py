@@ -184,6 +184,41 @@ def test_multibody_model_through_run_cycle():
     assert s["rolling_loss_rel_diff"] == pytest.approx(0.0, abs=5e-3)
 
 
+def test_default_settings_keep_the_loss_at_half_the_step():
+    """The run's default settings (the compliant SUV, ``discrete`` at 5 ms, the EBM tyre, a
+    cold start) against the same run at 2.5 ms, on FTP-75's first hill (0-125 s, rest to
+    rest): the rolling loss within 0.001 % (measured: 3e-10; 4e-8 with the thermal model
+    off; issue 13's target for a whole cycle is 0.01 %), the dynamic toe within 0.005 deg
+    (measured 0.0004 deg), the energy
+    audit and the loop closure within their bounds at both steps. At 10 ms the same check
+    fails by far (the loss moves by 0.3 %, the energy residual by several times the drive
+    work): the step is what this test guards."""
+    from mjroll.cycles import Cycle, load_cycle
+    from mjroll.multibody import sim
+    from mjroll.run import run_cycle
+
+    ftp = load_cycle("ftp75")
+    keep = ftp.time_s <= 125.0
+    cyc = Cycle("ftp75-hill1", ftp.time_s[keep], ftp.speed_mps[keep])
+    ref = run_cycle(cyc, "multibody")
+    s = ref.summary
+    assert sim.DEFAULT_TIMESTEP_S == 0.005
+    assert (s["timestep_s"], s["integrator"], s["suspension"]) == (0.005, "mjINT_DISCRETE",
+                                                                   "compliant")
+    assert s["solver"] == f"mjSOL_{sim.DEFAULT_SOLVER}"
+    half = run_cycle(cyc, "multibody", options={"timestep_s": 0.5 * sim.DEFAULT_TIMESTEP_S})
+    h = half.summary
+    assert h["timestep_s"] == 0.0025
+    assert s["rolling_loss_J"] == pytest.approx(h["rolling_loss_J"], rel=1e-5)
+    a, b = ref.timeseries, half.timeseries
+    assert np.array_equal(a["time_s"].to_numpy(), b["time_s"].to_numpy())
+    for c in ("FL", "FR", "RL", "RR"):
+        assert np.max(np.abs(a[f"toe_{c}_deg"] - b[f"toe_{c}_deg"])) < 0.005
+    for x in (s, h):
+        assert x["energy_balance_residual_rel"] <= 5e-4
+        assert x["loop_closure_max_m"] <= 1e-4
+
+
 def test_exemplary_cycle_is_eudc_then_first_ece15():
     from mjroll.multibody.alignment_figure import exemplary_cycle
 

@@ -55,6 +55,8 @@ INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
                "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE}
+SOLVERS = {"PGS": mujoco.mjtSolver.mjSOL_PGS, "CG": mujoco.mjtSolver.mjSOL_CG,
+           "Newton": mujoco.mjtSolver.mjSOL_NEWTON}
 
 
 @dataclass(frozen=True)
@@ -64,6 +66,8 @@ class SimOptions:
     timestep_s : None keeps the model's ``opt.timestep``.
     integrator : ``"Euler"``, ``"implicit"``, ``"implicitfast"`` or ``"discrete"``; None
         keeps the model's (RK4 is refused: it calls the control callback at every stage).
+    solver : MuJoCo's constraint solver for the run, ``"PGS"``, ``"CG"`` or ``"Newton"``;
+        None keeps the model's (``build.SOLVER``).
     disable_collision : switch off MuJoCo's collision detection (and its island
         discovery) for the run: the tyre elements are the only contact.
     output_rate_hz : rate of the recorded time series.
@@ -80,9 +84,9 @@ class SimOptions:
         (staggered, outputs held per unit load in between); 1 = every step.
     step_mode : None (the fastest available), ``"callback"``, ``"python"`` or
         ``"interpreted"`` (see :mod:`mjroll.multibody.stepper`).
-    steering_rate_hz : rate of the lateral controller (a whole number of steps; a driver's
-        steering bandwidth is a few Hz, so 50 Hz resolves it; every update is a chunk
-        boundary of the compiled loop).
+    steering_rate_hz : rate of the lateral controller (a whole number of steps; every
+        update is a chunk boundary of the compiled loop unless it falls on an output
+        sample; default :data:`DEFAULT_STEERING_RATE_HZ`, where the reason is).
     check_validity : stop with InfeasibleError when a wheel leaves the road or the body
         pitches beyond ``max_pitch_rad`` (False: run on; the caller flags the samples).
     max_pitch_rad : bound of the body's pitch (mjroll.feasibility.MAX_PITCH_DEG), rad.
@@ -90,6 +94,7 @@ class SimOptions:
 
     timestep_s: float | None = None
     integrator: str | None = None
+    solver: str | None = None
     disable_collision: bool = True
     output_rate_hz: float = 10.0
     control_rate_hz: float = 100.0
@@ -103,7 +108,7 @@ class SimOptions:
     drag_coeff_Ns2pm2: float = 0.0
     tyre_eval_every: int = 1
     step_mode: str | None = None
-    steering_rate_hz: float = 50.0
+    steering_rate_hz: float = 10.0   # DEFAULT_STEERING_RATE_HZ
     check_validity: bool = True
     max_pitch_rad: float = math.radians(MAX_PITCH_DEG)
 
@@ -121,6 +126,9 @@ class SimOptions:
         if self.integrator is not None and self.integrator not in INTEGRATORS:
             raise InputError(f"must be one of {', '.join(INTEGRATORS)}, got "
                              f"{self.integrator!r}", source="integrator")
+        if self.solver is not None and self.solver not in SOLVERS:
+            raise InputError(f"must be one of {', '.join(SOLVERS)}, got {self.solver!r}",
+                             source="solver")
 
 
 def whole_steps(period_s: float, dt: float, source: str) -> int:
@@ -264,19 +272,21 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     the state at its own rate, for a Rerun recording of the 3D scene. ``thermal`` (a
     :class:`mjroll.tyre.thermal.WheelThermal` of the four wheels) runs the tyre temperatures
     at its slow rate and scales the tyres' rolling resistance (``rr_scale``). The model's time
-    step, integrator and flags are set for the run and restored after it. ``steering``
+    step, integrator, solver and flags are set for the run and restored after it. ``steering``
     (issue 12) is a :class:`Steering`: every ``steering_rate_hz`` (an option) its lateral
     controller turns the car's pose into a steering-wheel angle and its rack hook moves the
     rack (None: the rack stays where it is). Returns a :class:`MultibodyRun`.
     """
     opt = options or SimOptions()
     saved_opt = (float(model.opt.timestep), int(model.opt.integrator),
-                 int(model.opt.disableflags))
+                 int(model.opt.disableflags), int(model.opt.solver))
     try:
         if opt.timestep_s is not None:
             model.opt.timestep = opt.timestep_s
         if opt.integrator is not None:
             model.opt.integrator = INTEGRATORS[opt.integrator]
+        if opt.solver is not None:
+            model.opt.solver = SOLVERS[opt.solver]
         if model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
             raise InputError("RK4 calls the control callback at each of its stages; use "
                              "Euler, implicit, implicitfast or discrete", source="integrator")
@@ -286,7 +296,8 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
         return _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt,
                          progress, frame_sampler, tyre_table, driver, thermal, steering)
     finally:
-        model.opt.timestep, model.opt.integrator, model.opt.disableflags = saved_opt
+        (model.opt.timestep, model.opt.integrator, model.opt.disableflags,
+         model.opt.solver) = saved_opt
 
 
 def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, progress,
@@ -677,11 +688,41 @@ class Steering:
         self.angle_rad = 0.0
 
 
-# Run settings of the SUV, chosen by measurement (docs/multibody_sim.md, "Time step and
-# integrator"): halving the step changes the FTP-75 loss by less than 0.01 %.
-DEFAULT_TIMESTEP_S = 0.005
+# Run settings of the SUV, chosen by measurement on whole cycles (docs/multibody_sim.md, "Time
+# step, integrator and solver", with the commands; benchmarks/bench_multibody.py).
+#
+# Integrator: "discrete" is the only one of MuJoCo's under which the bushings, the arms'
+# torsional rates and the anti-roll bars (joint and tendon stiffness) are stable: Euler and
+# implicitfast integrate joint stiffness explicitly and diverge within 0.1 s, for the rigid
+# car too (its arms' torsional rates and bars are joint stiffness). load_model refuses the
+# compliant car under another integrator.
 DEFAULT_INTEGRATOR = "discrete"
-DEFAULT_TYRE_EVAL_EVERY = 4  # docs/multibody_sim.md
+# Step: 5 ms. Halving it changes FTP-75's rolling loss by 3e-7 (compliant and rigid; target
+# < 1e-4), the dynamic toe by at most 0.0034 deg (target 0.005), with the energy residual at
+# 0.006-0.011 % (bound 0.05 %) and the loop closure at 0.002 mm (bound 0.1 mm). At 10 ms the
+# slip springs are beyond their explicit limit: the residual exceeds the drive work.
+# The driver's 100 Hz period is 2 steps.
+DEFAULT_TIMESTEP_S = 0.005
+# Constraint solver: PGS. Under "discrete" at 5 ms, in the run (FTP-75's first 400 s, CPU
+# time per step, best of four): compliant PGS 30.2 us, CG 45.7, Newton 49.5; rigid PGS 33.9,
+# CG 34.0, Newton 35.5. PGS solves the compliant car's few, soft constraint rows in a few
+# dual sweeps (constraint stage 4.5 us against CG's 16 us); every cycle's loss equals CG's
+# to 3e-7 with the same closure and residual (both suspensions, with and without static
+# alignment). The model file keeps CG (build.SOLVER) for its own 1 ms uses.
+DEFAULT_SOLVER = "PGS"
+# The tyre model every step: with the EBM's table in the compiled kernels that is cheaper
+# than every 4th step with held outputs (0.8 us a step less, measured; the mirror reuse of
+# the left wheel's evaluation halves the lookups driving straight) and removes the hold
+# error (FTP-75 loss 5e-6). Every 8th step is unstable at 5 ms (the loops open by 0.3 mm).
+# A Python tyre model (MF6.1, J2452, constant) is called every 4th step, per wheel and
+# staggered: 7-14 % less run time for a loss change of 1e-5.
+DEFAULT_TYRE_EVAL_EVERY = 1
+DEFAULT_TYRE_EVAL_EVERY_PYTHON = 4
+# Steering: 10 Hz, on the output samples' steps (no chunk boundary of its own at the default
+# 10 Hz output). A car 0.4 m off its line at 20 and 33 m/s follows the same path within
+# 6 mm at 10 Hz as at 100 Hz (1.3 cm at 5 Hz), overshoot 6.8 against 6.9 cm, the same loss
+# to 1e-6; 50 Hz cost 1.3 us a step more (a chunk boundary every 4th step).
+DEFAULT_STEERING_RATE_HZ = 10.0
 
 
 def simulate(cycle, vehicle, tyre, alignment, options=None):
@@ -746,17 +787,23 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     tp = TyreElementParams(unloaded_radius_m=r0,
                            radial_stiffness_Npm=hp.TYRE_VERTICAL_STIFFNESS_NPM,
                            radial_damping_Nspm=hp.TYRE_VERTICAL_DAMPING_NSPM)
+    fast = tyre.fast()
+    # the EBM's fast path carries its table: the element evaluates it in its kernels
+    in_kernel = getattr(fast, "lookup_table", None) is not None
+    every = options.get("tyre_eval_every") or (DEFAULT_TYRE_EVAL_EVERY if in_kernel
+                                               else DEFAULT_TYRE_EVAL_EVERY_PYTHON)
     so = SimOptions(timestep_s=timestep, output_rate_hz=rate, check_validity=not allow,
                     integrator=options.get("integrator") or DEFAULT_INTEGRATOR,
+                    solver=options.get("solver") or DEFAULT_SOLVER,
                     step_mode=options.get("step_mode"),
                     settle_s=float(options.get("settle_s", 1.5)),
                     loop_closure_bound_m=float(options.get("loop_closure_bound_m", 1e-4)),
-                    road_z_m=road_z, drag_coeff_Ns2pm2=drag,
-                    tyre_eval_every=int(options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)))
+                    road_z_m=road_z, drag_coeff_Ns2pm2=drag, tyre_eval_every=int(every),
+                    steering_rate_hz=float(options.get("steering_rate_hz")
+                                           or DEFAULT_STEERING_RATE_HZ))
     sampler = options.get("frame_sampler")
     if sampler is not None:
         sampler.bind(model, wheel_radius_m=r0)
-    # the EBM's fast path carries its table: the element evaluates it in its kernels
     conditions = options.get("thermal")
     wheel_thermal = None
     if conditions is not None and conditions.enabled:
@@ -772,7 +819,7 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
         steering = Steering(LateralController(LateralParams(wheelbase_m=hp.WHEELBASE_M,
                                                             steering_ratio=hp.STEERING_RATIO)),
                             RackSteering(model, info))
-    run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
+    run = simulate_cycle(model, data, cycle, fast, driver_params=dp, tyre_params=tp,
                          options=so, progress=options.get("progress"), frame_sampler=sampler,
                          thermal=wheel_thermal, steering=steering)
     s = run.series
