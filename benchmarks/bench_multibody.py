@@ -1,58 +1,55 @@
 """Multibody loop speed and time-step accuracy (issues 6, 12 and 13).
 
-Prints, for a whole cycle (default FTP-75) on the MJCF SUV with the EBM tyre, for each
-suspension of ``--suspension`` (default: compliant, then rigid), at the run's default
-settings (``mjroll.multibody.sim.DEFAULT_*``: time step, integrator, the suspension's
-solver, tyre evaluation, steering rate) unless told otherwise:
+For a whole cycle (default FTP-75) on the MJCF SUV with the EBM tyre, for each suspension
+of ``--suspension`` (default ``compliant,rigid``), at the run's default settings
+(``mjroll.multibody.sim.DEFAULT_*``: 5 ms, ``discrete``, the model's solver, the tyre's fast
+path every 4th step, steering at 50 Hz, the thermal model's cold start) unless told
+otherwise, it measures:
 
-  * the real-time factor of the full loop (tyre elements, driver, steering, thermal model,
-    audit, output), by wall time and by the loop's CPU time (what it gets on a free core);
-  * the overhead ratio: the loop's CPU time per step against a bare ``mj_step(model, data,
-    nstep)`` loop of the same model at the same settings (time step, integrator, solver,
-    flags), run from the run's own states with the run's own inputs (see *The bare loop*),
-    timed right before and right after the run and averaged (by wall time too);
-  * what makes the bare loop a fair comparison: the constraint rows and the solver's
-    iterations of the run against those of the bare loop, and the cost of the former bare
-    loop (issue 13's: the run's states without their forces, 100 steps each);
-  * the tracking, loop-closure and energy-balance figures of the run;
-  * the compliant suspension's cost against the rigid one's (same run, back to back; by
-    CPU time per step, the load-independent figure, and by wall time);
-  * ``--halving``: the same cycle at half the time step: the change of the rolling loss
-    (issue 13's target < 0.01 %, issue 12's limit < 0.1 %), the largest dynamic-toe
-    difference (target 0.005 deg), the closure and the energy residual at both steps;
-  * ``--compile-cost``: the first-run compile time (a fresh process on an empty cache) and
-    a second process's (which must compile nothing);
-  * ``--modes``: the same run step by step from Python (``python`` step mode);
-  * the machine's load average at the start and the end (2 shared cores: say it with the
-    figures).
+  * RTF: the real-time factor of the full loop (tyre elements, driver, steering, thermal
+    model, audit, output) by wall time, the best of ``--repeat`` runs (targets: >= 100 for
+    the rigid car, issue 13; >= 50 for the compliant car, issue 12), and by the loop's CPU
+    time (what it gets on a core of its own);
+  * LOOP/BARE: the loop's CPU time per step against a bare ``mj_step(model, data, nstep)``
+    loop (no callback) of the same model at the same options (time step, integrator,
+    solver, disable flags), from the run's own states (see *The bare loop*); best against
+    best, the bare loop timed before, between and after the timed runs (target <= 1.15);
+  * the step-halving check (``--no-halving`` skips it): the same cycle at half the step;
+    the change of the rolling loss (target < 0.01 %, issue 13; issue 12's limit 0.1 %), the
+    largest difference of any wheel's dynamic toe on the common samples (target
+    0.005 deg), the energy-audit residual (<= 0.05 % of the drive work) and the loop-closure
+    gap (<= 0.1 mm) at both steps;
+  * ``--compile-cost``: the kernels' first-run compile time (a fresh process on an empty
+    cache) and a second process's (which must compile nothing).
 
-    .venv/bin/python benchmarks/bench_multibody.py [--cycle ftp75 | --all-cycles]
-        [--suspension compliant,rigid] [--thermal default|off|cold|warm] [--dt S]
-        [--integrator I] [--solver S] [--tyre ebm] [--tyre-every K] [--steering-hz HZ]
-        [--halving] [--compile-cost] [--modes] [--repeat 3]
+    .venv/bin/python benchmarks/bench_multibody.py [--cycle ftp75] [--suspension compliant,rigid]
+        [--repeat 3] [--no-halving] [--compile-cost] [--json]
+        [--dt S] [--integrator I] [--solver PGS|CG|Newton] [--tyre ebm] [--tyre-every K]
+        [--steering-hz HZ] [--thermal default|off|cold|warm]
 
-The bare loop. A loop's cost per step depends on the state through the constraint rows
-(joint limits that become active, the brakes' friction rows, the parking lock) and the
-iterations the solver needs from its warm start. Issue 12 timed the car at rest on frozen
-tyre forces (a car in free fall from the design state ran its suspension into the
-limits: 77 against 45 us a step); issue 13 timed 100 steps from each of the run's states
-once a second, but restored only the physics state (``mjSTATE_FULLPHYSICS``), without the
-applied tyre and drive forces: the car then falls, its wheels drop to the limits, and the
-bare step costs up to 1.6 times the run's own MuJoCo work (measured below), which flatters
-the ratio. The honest comparison is the run's own states *with* their inputs: the whole
-integration state (``mjSTATE_INTEGRATION``: positions, velocities, the applied tyre and
-drive forces, the solver's warm start) plus the model inputs the loop moves between steps
-(brake friction, parking-lock limits, the rack's position), 20 steps (0.1 s) from each
-snapshot with those inputs held. The bench prints the run's and the bare loop's constraint
-rows and solver iterations side by side, which must agree.
+It prints a compact table (``--json``: one JSON object, nothing else, on stdout); progress
+goes to stderr.
 
-The machine is shared: the ratios (both loops measured in one run, by CPU time) are the
-robust figures.
+The bare loop. A step's cost depends on the state through the constraint rows (joint limits
+that become active, the brakes' friction rows, the parking lock) and on the iterations the
+solver needs from its warm start. A bare loop from the run's physics state alone (without
+the applied tyre and drive forces) lets the car fall and run its wheels into the limits, and
+costs more than the run's own MuJoCo work, which flatters the ratio. So once a simulated
+second the bench keeps the run's whole integration state (``mjSTATE_INTEGRATION``:
+positions, velocities, the applied tyre and drive forces, the solver's warm start) and the
+model inputs the loop moves between steps (brake friction, parking-lock limits, the rack),
+and the bare loop runs 20 steps (0.1 s) from each with those inputs held. The table shows
+the constraint rows and solver iterations of the run and of the bare loop, which must
+agree for the comparison to be fair.
+
+The machine is shared (2 cores): the best of the repeats is the code's figure, and the
+ratios compare loops measured in one invocation.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import subprocess
 import sys
@@ -67,7 +64,6 @@ from mjroll.multibody import sim
 from mjroll.run import run_cycle
 
 INTEGRATION = mujoco.mjtState.mjSTATE_INTEGRATION
-FULLPHYSICS = mujoco.mjtState.mjSTATE_FULLPHYSICS
 #: model inputs the loop changes between steps: brakes, parking lock, rack (steering)
 MODEL_INPUTS = ("dof_frictionloss", "jnt_limited", "jnt_range", "qpos_spring", "eq_data")
 
@@ -92,29 +88,31 @@ class Snapshots:
         s = np.empty(self.size)
         mujoco.mj_getState(self.model, data, s, INTEGRATION)
         self.states.append((s, {k: getattr(self.model, k).copy() for k in MODEL_INPUTS}))
+        m = self.model
+        self.run_opt = (float(m.opt.timestep), int(m.opt.integrator), int(m.opt.solver),
+                        int(m.opt.disableflags))
         self.rows.append(int(data.nefc))
         self.iters.append(int(data.solver_niter[0]))
-        self.timers = _timers(data)      # MuJoCo's own timers, cumulative over the run
+        self.timers = _timers(data)      # cumulative over the run so far
         self.next_time_s = t + self.period_s
 
 
 def _timers(data):
-    """Seconds per step inside ``mj_step`` (the control callback included) and in its
-    constraint solve, from MuJoCo's timers (wall clock)."""
+    """Wall seconds per step inside ``mj_step`` and in its constraint solve (MuJoCo's own
+    timers, cumulative since the data was made or reset)."""
     st = data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
     con = data.timer[int(mujoco.mjtTimer.mjTIMER_CONSTRAINT)]
     n = max(1, int(st.number))
     return {"step": float(st.duration) / n, "constraint": float(con.duration) / n}
 
 
-def _settings(model, dt, integrator, solver):
+def _settings(model, run_opt):
+    """Set the run's options (``run_opt``: timestep, integrator, solver, disableflags as the
+    run had them) on ``model``; return what to restore."""
     saved = (model.opt.timestep, model.opt.integrator, model.opt.disableflags,
              model.opt.solver, {k: getattr(model, k).copy() for k in MODEL_INPUTS})
-    model.opt.timestep = dt
-    model.opt.integrator = sim.INTEGRATORS[integrator]
-    model.opt.solver = sim.SOLVERS[solver]
-    model.opt.disableflags |= (mujoco.mjtDisableBit.mjDSBL_CONTACT
-                               | mujoco.mjtDisableBit.mjDSBL_ISLAND)
+    (model.opt.timestep, model.opt.integrator, model.opt.solver,
+     model.opt.disableflags) = run_opt
     return saved
 
 
@@ -125,31 +123,23 @@ def _restore(model, saved):
         getattr(model, k)[:] = v
 
 
-def bare_loop(snap, dt, integrator, solver, steps_each=20, with_inputs=True):
+def bare_loop(snap, steps_each=20):
     """CPU and wall seconds per step of ``mj_step(model, data, nstep)`` from the run's
-    states, no callback; the constraint rows and solver iterations at the end of each
-    burst. ``with_inputs=False``: issue 13's former bare loop (the physics state only, no
-    applied forces, no warm start, the model inputs as left after the run)."""
+    states with their inputs, no callback (the run's options set on the model); the mean
+    constraint rows and solver iterations at the end of each burst."""
     model = snap.model
-    saved = _settings(model, dt, integrator, solver)
+    if mujoco.get_mjcb_control() is not None:
+        raise RuntimeError("a control callback is installed: the bare loop would call it")
+    saved = _settings(model, snap.run_opt)
     data = mujoco.MjData(model)
-    full = np.empty(mujoco.mj_stateSize(model, FULLPHYSICS))
     cpu = wall = 0.0
     n = 0
     rows, iters = [], []
     try:
         for s, inputs in snap.states:
-            if with_inputs:
-                mujoco.mj_setState(model, data, s, INTEGRATION)
-                for k, v in inputs.items():
-                    getattr(model, k)[:] = v
-            else:
-                mujoco.mj_resetData(model, data)
-                mujoco.mj_setState(model, data, s, INTEGRATION)
-                mujoco.mj_getState(model, data, full, FULLPHYSICS)
-                mujoco.mj_resetData(model, data)
-                mujoco.mj_setState(model, data, full, FULLPHYSICS)
-                model.dof_frictionloss[:] = inputs["dof_frictionloss"]
+            mujoco.mj_setState(model, data, s, INTEGRATION)
+            for k, v in inputs.items():
+                getattr(model, k)[:] = v
             c0, w0 = time.process_time(), time.perf_counter()
             mujoco.mj_step(model, data, steps_each)
             cpu += time.process_time() - c0
@@ -163,11 +153,15 @@ def bare_loop(snap, dt, integrator, solver, steps_each=20, with_inputs=True):
             "iters": float(np.mean(iters)), **_timers(data)}
 
 
-def one(cycle, a, suspension, dt=None, mode=None, snap=None):
+
+def log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def one(cycle, a, suspension, dt=None, snap=None):
     opts = {"timestep_s": dt or a.dt, "integrator": a.integrator, "suspension": suspension}
     for key, val in (("solver", a.solver), ("tyre_eval_every", a.tyre_every),
-                     ("steering_rate_hz", a.steering_hz), ("step_mode", mode),
-                     ("frame_sampler", snap)):
+                     ("steering_rate_hz", a.steering_hz), ("frame_sampler", snap)):
         if val is not None:
             opts[key] = val
     thermal = None if a.thermal == "default" else a.thermal
@@ -175,6 +169,8 @@ def one(cycle, a, suspension, dt=None, mode=None, snap=None):
 
 
 def compile_cost():
+    """Seconds of a 20 s segment's run in a fresh process on an empty cache, and in a second
+    process on that cache, with the number of kernels each compiled."""
     code = ("import time; t = time.perf_counter()\n"
             "from mjroll.cycles import Cycle, load_cycle\n"
             "from mjroll.run import run_cycle\n"
@@ -195,14 +191,13 @@ def compile_cost():
             w, k = p.stdout.split()
             out.append((float(w), int(k)))
     (w1, k1), (w2, k2) = out
-    print(f"  first run (empty cache)  {w1:.1f} s for a 20 s segment, {k1} kernels compiled")
-    print(f"  second process           {w2:.1f} s, {k2} kernels compiled (must be 0); "
-          f"compile cost {w1 - w2:.1f} s", flush=True)
+    return {"first_s": w1, "first_kernels": k1, "second_s": w2, "second_kernels": k2,
+            "compile_s": w1 - w2}
 
 
 def toe_difference(ts1, ts2):
-    """Largest difference of the dynamic toe of any wheel on the common samples, and the
-    largest range of a wheel's toe over the cycle (of ``ts2``), deg."""
+    """Largest difference of any wheel's dynamic toe on the samples common to both runs,
+    and the largest range of a wheel's toe over the cycle (of ``ts2``), deg."""
     t1 = np.round(ts1["time_s"].to_numpy(), 9)
     t2 = np.round(ts2["time_s"].to_numpy(), 9)
     common = np.intersect1d(t1, t2)
@@ -214,137 +209,179 @@ def toe_difference(ts1, ts2):
     return diff, rng
 
 
-def bench_one(name, cyc, a, suspension):
-    """One cycle, one suspension: the timed runs, the bare loops, the figures; returns the
-    loop's CPU and wall seconds per step (best of the repeats)."""
-    solver = a.solver_of(suspension)
+def bench_one(cyc, a, suspension):
+    """One cycle, one suspension: the timed runs alternating with the bare loop, then the
+    run at half the step; returns the figures (a dict)."""
+    log(f"{cyc.name} [{suspension}]: the states for the bare loop")
     snap = Snapshots()
     one(cyc, a, suspension, snap=snap)                   # the states (not timed)
-    # the timed run and the bare loop alternately, ``--repeat`` times, then the bare loop
-    # once more: on a shared machine the best of each is the figure of the code, the
-    # medians say how much the other jobs took
-    bares = [bare_loop(snap, a.dt, a.integrator, solver)]
+    bares = [bare_loop(snap)]
     runs = []
-    for _ in range(a.repeat):
+    for i in range(a.repeat):
+        log(f"{cyc.name} [{suspension}]: timed run {i + 1}/{a.repeat}")
         runs.append(one(cyc, a, suspension))
-        bares.append(bare_loop(snap, a.dt, a.integrator, solver))
-    fall = bare_loop(snap, a.dt, a.integrator, solver, steps_each=100, with_inputs=False)
-    res = runs[0]
-    s = res.summary
-    n_steps = round(cyc.duration_s / a.dt)
-    cpu_steps = sorted(r.summary["cpu_time_s"] / n_steps for r in runs)
-    wall_steps = sorted(r.summary["duration_s"] / r.summary["real_time_factor"] / n_steps
-                        for r in runs)
-    bare_cpus = sorted(b["cpu"] for b in bares)
-    bare_walls = sorted(b["wall"] for b in bares)
-    cpu_step, wall_step, bare_cpu, bare_wall = (cpu_steps[0], wall_steps[0], bare_cpus[0],
-                                                bare_walls[0])
-
-    def med(x):
-        return x[len(x) // 2]
-
+        bares.append(bare_loop(snap))
+    s = runs[0].summary
+    n_steps = round(cyc.duration_s / s["timestep_s"])
+    cpu_step = min(r.summary["cpu_time_s"] for r in runs) / n_steps
+    wall_step = min(r.summary["duration_s"] / r.summary["real_time_factor"]
+                    for r in runs) / n_steps
+    bare_cpu = min(b["cpu"] for b in bares)
+    bare_wall = min(b["wall"] for b in bares)
     sim_s = s["duration_s"]
-    print(f"{name} [{suspension}]: {cyc.duration_s:.0f} s at dt = {a.dt * 1000:.2f} ms "
-          f"({s['integrator']}, {s['solver']}), control {s['control_rate_hz']:.0f} Hz, "
-          f"steering {s['steering_rate_hz']:.0f} Hz, tyre {a.tyre} every "
-          f"{a.tyre_every or 'default'} step(s), step mode {s['step_mode']}, thermal "
-          f"{s.get('thermal_mode', a.thermal)}, {n_steps} steps; {a.repeat} timed run(s)")
-    print(f"  REAL-TIME FACTOR      {sim_s / (wall_step * n_steps):.1f} by wall time, best of "
-          f"{a.repeat} (median {sim_s / (med(wall_steps) * n_steps):.1f}; target >= 100, issue "
-          f"12's limit for the compliant car >= 50); by CPU time "
-          f"{sim_s / (cpu_step * n_steps):.1f}")
-    print(f"  OVERHEAD RATIO        {cpu_step / bare_cpu:.3f} by CPU time, best against best "
-          f"({cpu_step * 1e6:.1f} / {bare_cpu * 1e6:.1f} us a step; medians "
-          f"{med(cpu_steps) * 1e6:.1f} / {med(bare_cpus) * 1e6:.1f} us: "
-          f"{med(cpu_steps) / med(bare_cpus):.3f}), {wall_step / bare_wall:.3f} by wall time "
-          f"({wall_step * 1e6:.1f} / {bare_wall * 1e6:.1f} us); target <= 1.15")
-    print(f"  bare loop             {len(bares)} timings, {' '.join(f'{x * 1e6:.1f}' for x in bare_cpus)}"
-          f" us a step (CPU), {len(snap.states)} states x 20 steps each; constraint rows "
-          f"{bares[-1]['rows']:.1f} (run {np.mean(snap.rows):.1f}), solver iterations "
-          f"{bares[-1]['iters']:.2f} (run {np.mean(snap.iters):.2f})")
-    # the held inputs make the solver's problem a little easier than the run's, where the
-    # tyre forces change every step (CG: fewer iterations; PGS: the same): the bare loop
-    # with the run's own constraint-solve time instead of its own (MuJoCo's timers)
-    solve = snap.timers["constraint"] - bares[-1]["constraint"]
-    print(f"  with the run's solve  the run's constraint solve {snap.timers['constraint'] * 1e6:.1f}"
-          f" us a step against the bare loop's {bares[-1]['constraint'] * 1e6:.1f} us (MuJoCo's "
-          f"timers, wall clock): against the bare loop with the run's solve the ratio is "
-          f"{cpu_step / (bare_cpu + solve):.3f}")
-    print(f"  former bare loop      states without their forces (issue 13): "
-          f"{fall['cpu'] * 1e6:.1f} us a step, constraint rows {fall['rows']:.1f}, "
-          f"iterations {fall['iters']:.2f}: the ratio would read "
-          f"{cpu_step / fall['cpu']:.3f}")
-    print(f"  tracking              max {s['speed_error_max_kmh']:.3f} km/h, "
-          f"rms {s['speed_error_rms_kmh']:.4f} km/h (bounds 0.5 / 0.1)")
-    print(f"  loop closure max      {s['loop_closure_max_m'] * 1000:.4f} mm (bound 0.1 mm)")
-    print(f"  energy residual       {s['energy_balance_residual_rel'] * 100:.4f} % of drive "
-          f"work (bound 0.05 %)")
-    print(f"  rolling loss          {s['rolling_loss_J'] / 1000:.3f} kJ "
-          f"(conventional {s['rolling_loss_conventional_J'] / 1000:.3f} kJ, "
-          f"{s['rolling_loss_rel_diff'] * 100:+.4f} %)", flush=True)
-    if a.modes:
-        m = one(cyc, a, suspension, mode="python").summary
-        print(f"  step mode python      real-time factor {m['real_time_factor']:.1f}, "
-              f"{m['cpu_time_s'] / n_steps * 1e6:.1f} us a step (CPU), loss "
-              f"{'equal' if m['rolling_loss_J'] == s['rolling_loss_J'] else 'DIFFERS'}",
-              flush=True)
+    out = {
+        "cycle": cyc.name, "suspension": suspension, "duration_s": sim_s,
+        "timestep_s": s["timestep_s"], "integrator": s["integrator"], "solver": s["solver"],
+        "control_rate_hz": s["control_rate_hz"], "steering_rate_hz": s["steering_rate_hz"],
+        "step_mode": s["step_mode"], "thermal_mode": s.get("thermal_mode"),
+        "tyre_eval_every": a.tyre_every or sim.DEFAULT_TYRE_EVAL_EVERY,
+        "steps": n_steps, "repeat": a.repeat,
+        "rtf_wall": sim_s / (wall_step * n_steps),
+        "rtf_wall_all": sorted(r.summary["real_time_factor"] for r in runs),
+        "rtf_cpu": sim_s / (cpu_step * n_steps),
+        "rtf_target": 100.0 if suspension == "rigid" else 50.0,
+        "loop_cpu_us": cpu_step * 1e6, "bare_cpu_us": bare_cpu * 1e6,
+        "bare_cpu_us_all": sorted(b["cpu"] * 1e6 for b in bares),
+        "loop_over_bare_cpu": cpu_step / bare_cpu,
+        "loop_wall_us": wall_step * 1e6, "bare_wall_us": bare_wall * 1e6,
+        "loop_over_bare_wall": wall_step / bare_wall,
+        "loop_over_bare_target": 1.15,
+        # the held inputs make the solver's problem easier than the run's, where the tyre
+        # forces change every step (fewer iterations): the bare loop with the run's own
+        # constraint-solve time in place of its own (MuJoCo's timers, wall clock)
+        "step_run_us": snap.timers["step"] * 1e6, "step_bare_us": bares[-1]["step"] * 1e6,
+        "solve_run_us": snap.timers["constraint"] * 1e6,
+        "solve_bare_us": bares[-1]["constraint"] * 1e6,
+        "loop_over_bare_run_solve": cpu_step / (bare_cpu + snap.timers["constraint"]
+                                                - bares[-1]["constraint"]),
+        "rows_run": float(np.mean(snap.rows)), "rows_bare": bares[-1]["rows"],
+        "iters_run": float(np.mean(snap.iters)), "iters_bare": bares[-1]["iters"],
+        "rolling_loss_J": s["rolling_loss_J"],
+        "rolling_loss_conventional_J": s["rolling_loss_conventional_J"],
+        "energy_residual_rel": s["energy_balance_residual_rel"],
+        "loop_closure_max_m": s["loop_closure_max_m"],
+        "speed_error_max_kmh": s["speed_error_max_kmh"],
+        "speed_error_rms_kmh": s["speed_error_rms_kmh"],
+    }
     if a.halving:
-        r2 = one(cyc, a, suspension, dt=a.dt / 2)
+        log(f"{cyc.name} [{suspension}]: the run at half the step")
+        r2 = one(cyc, a, suspension, dt=0.5 * s["timestep_s"])
         s2 = r2.summary
-        rel = (s["rolling_loss_J"] - s2["rolling_loss_J"]) / s2["rolling_loss_J"]
-        toe, rng = toe_difference(res.timeseries, r2.timeseries)
-        print(f"  dt halved to {a.dt * 500:.2f} ms: rolling loss "
-              f"{s2['rolling_loss_J'] / 1000:.3f} kJ, the loss at dt {rel * 100:+.5f} % off it "
-              f"(target 0.01 %); dynamic toe differs by at most {toe:.5f} deg (target "
-              f"0.005 deg; its range {rng:.4f} deg); closure "
-              f"{s2['loop_closure_max_m'] * 1000:.4f} mm; energy residual "
-              f"{s2['energy_balance_residual_rel'] * 100:.4f} %; rtf "
-              f"{s2['real_time_factor']:.1f}", flush=True)
-    return cpu_step, wall_step
+        toe, rng = toe_difference(runs[0].timeseries, r2.timeseries)
+        out.update({
+            "half_timestep_s": s2["timestep_s"], "half_rolling_loss_J": s2["rolling_loss_J"],
+            "half_loss_rel_diff": (s["rolling_loss_J"] - s2["rolling_loss_J"])
+            / s2["rolling_loss_J"],
+            "half_toe_diff_deg": toe, "toe_range_deg": rng,
+            "half_energy_residual_rel": s2["energy_balance_residual_rel"],
+            "half_loop_closure_max_m": s2["loop_closure_max_m"],
+            "half_rtf_wall": s2["real_time_factor"],
+            "targets": {"loss_rel": 1e-4, "toe_deg": 0.005, "residual_rel": 5e-4,
+                        "closure_m": 1e-4},
+        })
+    return out
+
+
+def _ok(x, bound, above=False):
+    good = x >= bound if above else x <= bound
+    return "ok" if good else "MISSED"
+
+
+def table(res, cc, load0, load1):
+    lines = [f"machine: {os.cpu_count()} cores, load average {load0:.2f} at the start, "
+             f"{load1:.2f} at the end; best of {res[0]['repeat']} runs"]
+    for r in res:
+        lines.append(f"{r['cycle']} {r['suspension']}: {r['duration_s']:.0f} s, "
+                     f"dt {r['timestep_s'] * 1000:g} ms {r['integrator']} {r['solver']}, "
+                     f"tyre every {r['tyre_eval_every']}, steering "
+                     f"{r['steering_rate_hz']:g} Hz, thermal {r['thermal_mode']}, "
+                     f"step mode {r['step_mode']}")
+    w = max(len(r["suspension"]) for r in res) + 2
+    hdr = (f"{'':{w}}{'RTF wall':>9}{'RTF cpu':>9}{'target':>13}  {'loop us':>8}"
+           f"{'bare us':>8}{'ratio':>7}{'':>7}{'rows run/bare':>15}{'iters run/bare':>16}"
+           f"{'mj_step us run/bare':>21}{'solve us run/bare':>19}{'ratio*':>8}")
+    lines += ["", hdr]
+    for r in res:
+        lines.append(
+            f"{r['suspension']:{w}}{r['rtf_wall']:9.1f}{r['rtf_cpu']:9.1f}"
+            f"{'>=' + format(r['rtf_target'], 'g'):>6} {_ok(r['rtf_wall'], r['rtf_target'], True):>6}"
+            f"  {r['loop_cpu_us']:8.1f}{r['bare_cpu_us']:8.1f}{r['loop_over_bare_cpu']:7.3f}"
+            f" {_ok(r['loop_over_bare_cpu'], 1.15):>6}"
+            f"{r['rows_run']:8.1f}/{r['rows_bare']:<6.1f}{r['iters_run']:9.2f}/{r['iters_bare']:<6.2f}"
+            f"{r['step_run_us']:13.1f}/{r['step_bare_us']:<6.1f}"
+            f"{r['solve_run_us']:11.1f}/{r['solve_bare_us']:<6.1f}{r['loop_over_bare_run_solve']:8.3f}")
+    lines.append("ratio: loop / bare by CPU time a step (target <= 1.15); mj_step: inside "
+                 "mj_step (the run's includes its control callback, the compiled kernels), "
+                 "solve: its constraint solve (MuJoCo's timers, wall clock); ratio*: against "
+                 "the bare loop with the run's solve time in place of its own")
+    if "compliant" in {r["suspension"] for r in res} and "rigid" in {r["suspension"] for r in res}:
+        c = next(r for r in res if r["suspension"] == "compliant")
+        g = next(r for r in res if r["suspension"] == "rigid")
+        lines.append(f"compliant / rigid: {c['loop_cpu_us'] / g['loop_cpu_us']:.2f} x the CPU "
+                     f"time a step, {c['loop_wall_us'] / g['loop_wall_us']:.2f} x the wall time")
+    if "half_loss_rel_diff" in res[0]:
+        lines += ["", f"{'':{w}}{'loss J':>13}{'loss J (dt/2)':>15}{'rel diff':>10}"
+                      f"{'toe diff deg':>14}{'residual %':>15}{'closure mm':>15}"]
+        for r in res:
+            ok = all((abs(r["half_loss_rel_diff"]) < 1e-4, r["half_toe_diff_deg"] <= 0.005,
+                      max(r["energy_residual_rel"], r["half_energy_residual_rel"]) <= 5e-4,
+                      max(r["loop_closure_max_m"], r["half_loop_closure_max_m"]) <= 1e-4))
+            lines.append(
+                f"{r['suspension']:{w}}{r['rolling_loss_J']:13.1f}{r['half_rolling_loss_J']:15.1f}"
+                f"{r['half_loss_rel_diff']:10.1e}{r['half_toe_diff_deg']:14.5f}"
+                f"{r['energy_residual_rel'] * 100:8.4f}/{r['half_energy_residual_rel'] * 100:<6.4f}"
+                f"{r['loop_closure_max_m'] * 1000:8.4f}/{r['half_loop_closure_max_m'] * 1000:<6.4f}"
+                f" {'ok' if ok else 'MISSED'}")
+        lines.append("targets: rel diff < 1e-4, toe diff <= 0.005 deg, residual <= 0.05 %, "
+                     "closure <= 0.1 mm (at dt / dt/2)")
+    if cc is not None:
+        lines.append(f"compile: first run {cc['first_s']:.1f} s ({cc['first_kernels']} kernels "
+                     f"compiled), second process {cc['second_s']:.1f} s "
+                     f"({cc['second_kernels']} compiled); compile cost {cc['compile_s']:.1f} s")
+    return "\n".join(lines)
 
 
 def main():
-    ap = argparse.ArgumentParser()
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--cycle", default="ftp75")
-    ap.add_argument("--all-cycles", action="store_true")
     ap.add_argument("--suspension", default="compliant,rigid",
-                    help="comma-separated suspension variants (default compliant,rigid)")
+                    help="comma-separated: compliant, rigid (default both)")
     ap.add_argument("--thermal", default="default",
                     help="default (the run's: a cold start at the cycle's regulatory "
                          "temperature), off, cold or warm")
     ap.add_argument("--dt", type=float, default=sim.DEFAULT_TIMESTEP_S)
     ap.add_argument("--integrator", default=sim.DEFAULT_INTEGRATOR)
-    ap.add_argument("--solver", default=None,
-                    help="PGS, CG or Newton (default: sim.DEFAULT_SOLVER)")
+    ap.add_argument("--solver", default=None, help="PGS, CG or Newton (default: the model's)")
     ap.add_argument("--tyre", default="ebm")
     ap.add_argument("--tyre-every", type=int, default=None)
     ap.add_argument("--steering-hz", type=float, default=None)
-    ap.add_argument("--halving", action="store_true")
+    ap.add_argument("--no-halving", dest="halving", action="store_false")
     ap.add_argument("--compile-cost", action="store_true")
-    ap.add_argument("--modes", action="store_true")
     ap.add_argument("--repeat", type=int, default=3,
-                    help="timed runs per cycle and suspension, alternating with the bare loop")
+                    help="timed runs per suspension, alternating with the bare loop")
+    ap.add_argument("--json", action="store_true", help="machine-readable output only")
     a = ap.parse_args()
-    a.solver_of = lambda susp: a.solver or sim.DEFAULT_SOLVER
     suspensions = [x.strip() for x in a.suspension.split(",") if x.strip()]
-    cycles = ["nedc", "ftp75", "hwfet", "wltc", "us06"] if a.all_cycles else [a.cycle]
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} {load[1]:.2f} "
-          f"{load[2]:.2f} at the start (the figures below are from one run)", flush=True)
+    bad = [x for x in suspensions if x not in ("compliant", "rigid")]
+    if bad or not suspensions or a.repeat < 1:
+        print(f"bench_multibody: --suspension must list compliant and/or rigid, --repeat >= 1 "
+              f"(got {a.suspension!r}, {a.repeat})", file=sys.stderr)
+        sys.exit(2)
+    load0 = os.getloadavg()[0]
+    cc = None
     if a.compile_cost:
-        print("compile cost of the kernels (numba, cached on disk):")
-        compile_cost()
-    one(load_cycle("nedc"), a, suspensions[0])   # warm: caches loaded, the EBM table built
-    for name in cycles:
-        cyc = load_cycle(name)
-        per_step = {susp: bench_one(name, cyc, a, susp) for susp in suspensions}
-        if "compliant" in per_step and "rigid" in per_step:
-            (cc, cw), (rc, rw) = per_step["compliant"], per_step["rigid"]
-            print(f"{name}: the compliant suspension costs {cc / rc:.2f} x the rigid one's CPU "
-                  f"time a step ({cc * 1e6:.1f} / {rc * 1e6:.1f} us), {cw / rw:.2f} x its wall "
-                  f"time (same run, back to back)", flush=True)
-    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
-    print(f"machine: load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at the end")
+        log("compile cost (fresh processes, empty cache)")
+        cc = compile_cost()
+    cyc = load_cycle(a.cycle)
+    log("warm-up run (caches loaded, the EBM table built)")
+    one(load_cycle("nedc"), a, suspensions[0])
+    res = [bench_one(cyc, a, susp) for susp in suspensions]
+    load1 = os.getloadavg()[0]
+    if a.json:
+        print(json.dumps({"load_start": load0, "load_end": load1, "cores": os.cpu_count(),
+                          "compile": cc, "runs": res}, indent=1))
+    else:
+        print(table(res, cc, load0, load1))
 
 
 if __name__ == "__main__":

@@ -84,9 +84,9 @@ class SimOptions:
         (staggered, outputs held per unit load in between); 1 = every step.
     step_mode : None (the fastest available), ``"callback"``, ``"python"`` or
         ``"interpreted"`` (see :mod:`mjroll.multibody.stepper`).
-    steering_rate_hz : rate of the lateral controller (a whole number of steps; every
-        update is a chunk boundary of the compiled loop unless it falls on an output
-        sample; default :data:`DEFAULT_STEERING_RATE_HZ`, where the reason is).
+    steering_rate_hz : rate of the lateral controller (a whole number of steps; a driver's
+        steering bandwidth is a few Hz, so 50 Hz resolves it; every update is a chunk
+        boundary of the compiled loop unless it falls on another one).
     check_validity : stop with InfeasibleError when a wheel leaves the road or the body
         pitches beyond ``max_pitch_rad`` (False: run on; the caller flags the samples).
     max_pitch_rad : bound of the body's pitch (mjroll.feasibility.MAX_PITCH_DEG), rad.
@@ -108,7 +108,7 @@ class SimOptions:
     drag_coeff_Ns2pm2: float = 0.0
     tyre_eval_every: int = 1
     step_mode: str | None = None
-    steering_rate_hz: float = 10.0   # DEFAULT_STEERING_RATE_HZ
+    steering_rate_hz: float = 50.0   # DEFAULT_STEERING_RATE_HZ
     check_validity: bool = True
     max_pitch_rad: float = math.radians(MAX_PITCH_DEG)
 
@@ -693,36 +693,19 @@ class Steering:
 #
 # Integrator: "discrete" is the only one of MuJoCo's under which the bushings, the arms'
 # torsional rates and the anti-roll bars (joint and tendon stiffness) are stable: Euler and
-# implicitfast integrate joint stiffness explicitly and diverge within 0.1 s, for the rigid
-# car too (its arms' torsional rates and bars are joint stiffness). load_model refuses the
-# compliant car under another integrator.
+# implicitfast integrate joint stiffness explicitly and the compliant car diverges under
+# them. Step: 5 ms, from the step-halving check of benchmarks/bench_multibody.py --halving
+# (figures in docs/multibody_sim.md); the driver's 100 Hz period is 2 steps.
 DEFAULT_INTEGRATOR = "discrete"
-# Step: 5 ms. Halving it changes FTP-75's rolling loss by 3e-7 (compliant and rigid; target
-# < 1e-4), the dynamic toe by at most 0.0034 deg (target 0.005), with the energy residual at
-# 0.006-0.011 % (bound 0.05 %) and the loop closure at 0.002 mm (bound 0.1 mm). At 10 ms the
-# slip springs are beyond their explicit limit: the residual exceeds the drive work.
-# The driver's 100 Hz period is 2 steps.
 DEFAULT_TIMESTEP_S = 0.005
-# Constraint solver: PGS. Under "discrete" at 5 ms, in the run (FTP-75's first 400 s, CPU
-# time per step, best of four): compliant PGS 30.2 us, CG 45.7, Newton 49.5; rigid PGS 33.9,
-# CG 34.0, Newton 35.5. PGS solves the compliant car's few, soft constraint rows in a few
-# dual sweeps (constraint stage 4.5 us against CG's 16 us); every cycle's loss equals CG's
-# to 3e-7 with the same closure and residual (both suspensions, with and without static
-# alignment). The model file keeps CG (build.SOLVER) for its own 1 ms uses.
-DEFAULT_SOLVER = "PGS"
-# The tyre model every step: with the EBM's table in the compiled kernels that is cheaper
-# than every 4th step with held outputs (0.8 us a step less, measured; the mirror reuse of
-# the left wheel's evaluation halves the lookups driving straight) and removes the hold
-# error (FTP-75 loss 5e-6). Every 8th step is unstable at 5 ms (the loops open by 0.3 mm).
-# A Python tyre model (MF6.1, J2452, constant) is called every 4th step, per wheel and
-# staggered: 7-14 % less run time for a loss change of 1e-5.
-DEFAULT_TYRE_EVAL_EVERY = 1
-DEFAULT_TYRE_EVAL_EVERY_PYTHON = 4
-# Steering: 10 Hz, on the output samples' steps (no chunk boundary of its own at the default
-# 10 Hz output). A car 0.4 m off its line at 20 and 33 m/s follows the same path within
-# 6 mm at 10 Hz as at 100 Hz (1.3 cm at 5 Hz), overshoot 6.8 against 6.9 cm, the same loss
-# to 1e-6; 50 Hz cost 1.3 us a step more (a chunk boundary every 4th step).
-DEFAULT_STEERING_RATE_HZ = 10.0
+# Constraint solver: None keeps the model file's (build.SOLVER, CG); SimOptions.solver and
+# the bench's --solver try the others.
+DEFAULT_SOLVER = None
+# The tyre model's fast path every 4th step per wheel, staggered (docs/multibody_sim.md).
+DEFAULT_TYRE_EVAL_EVERY = 4
+# The lateral controller's rate: a driver's steering bandwidth is a few Hz, 50 Hz resolves
+# it; every update is a chunk boundary of the compiled loop.
+DEFAULT_STEERING_RATE_HZ = 50.0
 
 
 def simulate(cycle, vehicle, tyre, alignment, options=None):
@@ -788,10 +771,7 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
                            radial_stiffness_Npm=hp.TYRE_VERTICAL_STIFFNESS_NPM,
                            radial_damping_Nspm=hp.TYRE_VERTICAL_DAMPING_NSPM)
     fast = tyre.fast()
-    # the EBM's fast path carries its table: the element evaluates it in its kernels
-    in_kernel = getattr(fast, "lookup_table", None) is not None
-    every = options.get("tyre_eval_every") or (DEFAULT_TYRE_EVAL_EVERY if in_kernel
-                                               else DEFAULT_TYRE_EVAL_EVERY_PYTHON)
+    every = options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)
     so = SimOptions(timestep_s=timestep, output_rate_hz=rate, check_validity=not allow,
                     integrator=options.get("integrator") or DEFAULT_INTEGRATOR,
                     solver=options.get("solver") or DEFAULT_SOLVER,
