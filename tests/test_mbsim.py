@@ -184,31 +184,33 @@ def test_multibody_model_through_run_cycle():
     assert s["rolling_loss_rel_diff"] == pytest.approx(0.0, abs=5e-3)
 
 
-def test_default_settings_keep_the_loss_at_half_the_step():
-    """The run's default settings (the compliant SUV, ``discrete`` at 5 ms, the EBM tyre, a
-    cold start) against the same run at 2.5 ms, on FTP-75's first hill (0-125 s, rest to
-    rest): the rolling loss within 0.001 % (measured: 3e-10; 4e-8 with the thermal model
-    off; issue 13's target for a whole cycle is 0.01 %), the dynamic toe within 0.005 deg
-    (measured 0.0004 deg), the energy
-    audit and the loop closure within their bounds at both steps. At 10 ms the same check
-    fails by far (the loss moves by 0.3 %, the energy residual by several times the drive
-    work): the step is what this test guards."""
+@pytest.mark.parametrize("suspension", ["compliant", "rigid"])
+def test_default_settings_keep_the_loss_at_half_the_step(suspension):
+    """The run's default settings (``discrete`` at 5 ms, the model's CG solver, the EBM
+    tyre every 4th step, a cold start) against the same run at 2.5 ms, on FTP-75's first
+    hill (0-125 s, rest to rest), for both suspensions. Bounds from the documented step
+    check (docs/multibody_sim.md, "Time step, integrator and solver"): the whole cycle's
+    loss within 0.01 % of the half-step run, here ten times tighter (1e-5; measured about
+    1e-6 on this segment); every wheel's dynamic toe within 0.005 deg (measured 0.0006 deg
+    compliant, 0.0023 deg rigid); the energy residual <= 0.05 % and the loop closure
+    <= 0.1 mm at both steps."""
     from mjroll.cycles import Cycle, load_cycle
-    from mjroll.multibody import sim
+    from mjroll.multibody import build, sim
     from mjroll.run import run_cycle
 
     ftp = load_cycle("ftp75")
     keep = ftp.time_s <= 125.0
     cyc = Cycle("ftp75-hill1", ftp.time_s[keep], ftp.speed_mps[keep])
-    ref = run_cycle(cyc, "multibody")
+    opts = {"suspension": suspension}
+    ref = run_cycle(cyc, "multibody", options=opts)
     s = ref.summary
-    assert sim.DEFAULT_TIMESTEP_S == 0.005
-    assert (s["timestep_s"], s["integrator"], s["suspension"]) == (0.005, "mjINT_DISCRETE",
-                                                                   "compliant")
-    assert s["solver"] == f"mjSOL_{sim.DEFAULT_SOLVER}"
-    half = run_cycle(cyc, "multibody", options={"timestep_s": 0.5 * sim.DEFAULT_TIMESTEP_S})
+    assert (s["timestep_s"], s["integrator"], s["suspension"]) == (
+        sim.DEFAULT_TIMESTEP_S, f"mjINT_{sim.DEFAULT_INTEGRATOR.upper()}", suspension)
+    assert s["solver"] == f"mjSOL_{build.SOLVER}"
+    half = run_cycle(cyc, "multibody", options={**opts,
+                                                "timestep_s": 0.5 * sim.DEFAULT_TIMESTEP_S})
     h = half.summary
-    assert h["timestep_s"] == 0.0025
+    assert h["timestep_s"] == 0.5 * sim.DEFAULT_TIMESTEP_S
     assert s["rolling_loss_J"] == pytest.approx(h["rolling_loss_J"], rel=1e-5)
     a, b = ref.timeseries, half.timeseries
     assert np.array_equal(a["time_s"].to_numpy(), b["time_s"].to_numpy())
