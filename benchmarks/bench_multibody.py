@@ -13,7 +13,8 @@ otherwise, it measures:
   * LOOP/BARE: the loop's CPU time per step against a bare ``mj_step(model, data, nstep)``
     loop (no callback) of the same model at the same options (time step, integrator,
     solver, disable flags), from the run's own states (see *The bare loop*); best against
-    best, the bare loop timed before, between and after the timed runs (target <= 1.15);
+    best, the bare loop timed after each timed run (target <= 1.15); MuJoCo's timers (inside
+    mj_step, and its constraint solve) of the run and of the bare loop beside them;
   * the step-halving check (``--no-halving`` skips it): the same cycle at half the step;
     the change of the rolling loss (target < 0.01 %, issue 13; issue 12's limit 0.1 %), the
     largest difference of any wheel's dynamic toe on the common samples (target
@@ -97,13 +98,20 @@ class Snapshots:
         self.next_time_s = t + self.period_s
 
 
+STAGES = ("POSITION", "VELOCITY", "ACTUATION", "CONSTRAINT", "ADVANCE")
+
+
 def _timers(data):
-    """Wall seconds per step inside ``mj_step`` and in its constraint solve (MuJoCo's own
-    timers, cumulative since the data was made or reset)."""
-    st = data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)]
-    con = data.timer[int(mujoco.mjtTimer.mjTIMER_CONSTRAINT)]
-    n = max(1, int(st.number))
-    return {"step": float(st.duration) / n, "constraint": float(con.duration) / n}
+    """Wall seconds per step inside ``mj_step`` (the control callback included), in
+    MuJoCo's own stages (position, velocity, actuation, constraint, advance: everything
+    but the callback and a few small parts) and in its constraint solve, from MuJoCo's
+    timers (cumulative since the data was made or reset)."""
+    def per_step(name):
+        t = data.timer[int(getattr(mujoco.mjtTimer, f"mjTIMER_{name}"))]
+        return float(t.duration) / n
+    n = max(1, int(data.timer[int(mujoco.mjtTimer.mjTIMER_STEP)].number))
+    return {"step": per_step("STEP"), "stages": sum(per_step(x) for x in STAGES),
+            "constraint": per_step("CONSTRAINT")}
 
 
 def _settings(model, run_opt):
@@ -212,20 +220,28 @@ def toe_difference(ts1, ts2):
 def bench_one(cyc, a, suspension):
     """One cycle, one suspension: the timed runs alternating with the bare loop, then the
     run at half the step; returns the figures (a dict)."""
-    log(f"{cyc.name} [{suspension}]: the states for the bare loop")
-    snap = Snapshots()
-    one(cyc, a, suspension, snap=snap)                   # the states (not timed)
-    bares = [bare_loop(snap)]
-    runs = []
+    # every timed run keeps its states once a second (mj_getState and mj_kinematics at
+    # 1 Hz: about 0.2 % of the run); the runs are identical, the first one's states feed
+    # the bare loop, which is timed after every run; MuJoCo's timers are taken from the
+    # run of least wall time and the bare loop of least CPU time (the least disturbed by
+    # the other jobs)
+    runs, snaps, bares = [], [], []
     for i in range(a.repeat):
-        log(f"{cyc.name} [{suspension}]: timed run {i + 1}/{a.repeat}")
-        runs.append(one(cyc, a, suspension))
-        bares.append(bare_loop(snap))
+        log(f"{cyc.name} [{suspension}]: timed run {i + 1}/{a.repeat}, then the bare loop")
+        snaps.append(Snapshots())
+        runs.append(one(cyc, a, suspension, snap=snaps[-1]))
+        bares.append(bare_loop(snaps[0]))
+    # MuJoCo's timers are wall clock: the run of least wall time (the least preempted)
+    best = min(range(a.repeat), key=lambda i: runs[i].summary["duration_s"]
+               / runs[i].summary["real_time_factor"])
+    snap, bare_best = snaps[best], min(bares, key=lambda b: b["cpu"])
     s = runs[0].summary
     n_steps = round(cyc.duration_s / s["timestep_s"])
     cpu_step = min(r.summary["cpu_time_s"] for r in runs) / n_steps
     wall_step = min(r.summary["duration_s"] / r.summary["real_time_factor"]
                     for r in runs) / n_steps
+    rb = runs[best].summary
+    wall_best = rb["duration_s"] / rb["real_time_factor"] / n_steps
     bare_cpu = min(b["cpu"] for b in bares)
     bare_wall = min(b["wall"] for b in bares)
     sim_s = s["duration_s"]
@@ -249,13 +265,26 @@ def bench_one(cyc, a, suspension):
         # the held inputs make the solver's problem easier than the run's, where the tyre
         # forces change every step (fewer iterations): the bare loop with the run's own
         # constraint-solve time in place of its own (MuJoCo's timers, wall clock)
-        "step_run_us": snap.timers["step"] * 1e6, "step_bare_us": bares[-1]["step"] * 1e6,
+        "step_run_us": snap.timers["step"] * 1e6, "step_bare_us": bare_best["step"] * 1e6,
+        # within the run (its own timers against its own wall time, so the other jobs'
+        # load is in both): the callback's kernels are what mj_step spends beyond its
+        # stages, less the bare loop's remainder; the Python events what the loop spends
+        # beyond mj_step; mjroll's overhead over MuJoCo's own work in the same run
+        "kernels_us": ((snap.timers["step"] - snap.timers["stages"])
+                       - (bare_best["step"] - bare_best["stages"])) * 1e6,
+        "python_us": (wall_best - snap.timers["step"]) * 1e6,
+        "loop_over_mujoco_in_run": wall_best / (snap.timers["step"]
+                                                - ((snap.timers["step"] - snap.timers["stages"])
+                                                   - (bare_best["step"] - bare_best["stages"]))),
         "solve_run_us": snap.timers["constraint"] * 1e6,
-        "solve_bare_us": bares[-1]["constraint"] * 1e6,
+        "solve_bare_us": bare_best["constraint"] * 1e6,
         "loop_over_bare_run_solve": cpu_step / (bare_cpu + snap.timers["constraint"]
-                                                - bares[-1]["constraint"]),
-        "rows_run": float(np.mean(snap.rows)), "rows_bare": bares[-1]["rows"],
-        "iters_run": float(np.mean(snap.iters)), "iters_bare": bares[-1]["iters"],
+                                                - bare_best["constraint"]),
+        # the run the timers are from: wall over CPU time (1: not preempted; the timers'
+        # figures are only as good as this)
+        "timed_run_wall_over_cpu": wall_best * n_steps / rb["cpu_time_s"],
+        "rows_run": float(np.mean(snap.rows)), "rows_bare": bare_best["rows"],
+        "iters_run": float(np.mean(snap.iters)), "iters_bare": bare_best["iters"],
         "rolling_loss_J": s["rolling_loss_J"],
         "rolling_loss_conventional_J": s["rolling_loss_conventional_J"],
         "energy_residual_rel": s["energy_balance_residual_rel"],
@@ -299,7 +328,8 @@ def table(res, cc, load0, load1):
     w = max(len(r["suspension"]) for r in res) + 2
     hdr = (f"{'':{w}}{'RTF wall':>9}{'RTF cpu':>9}{'target':>13}  {'loop us':>8}"
            f"{'bare us':>8}{'ratio':>7}{'':>7}{'rows run/bare':>15}{'iters run/bare':>16}"
-           f"{'mj_step us run/bare':>21}{'solve us run/bare':>19}{'ratio*':>8}")
+           f"{'mj_step us run/bare':>21}{'solve us run/bare':>19}{'ratio*':>8}"
+           f"{'kernels us':>12}{'python us':>11}{'in-run':>8}")
     lines += ["", hdr]
     for r in res:
         lines.append(
@@ -309,11 +339,17 @@ def table(res, cc, load0, load1):
             f" {_ok(r['loop_over_bare_cpu'], 1.15):>6}"
             f"{r['rows_run']:8.1f}/{r['rows_bare']:<6.1f}{r['iters_run']:9.2f}/{r['iters_bare']:<6.2f}"
             f"{r['step_run_us']:13.1f}/{r['step_bare_us']:<6.1f}"
-            f"{r['solve_run_us']:11.1f}/{r['solve_bare_us']:<6.1f}{r['loop_over_bare_run_solve']:8.3f}")
+            f"{r['solve_run_us']:11.1f}/{r['solve_bare_us']:<6.1f}{r['loop_over_bare_run_solve']:8.3f}"
+            f"{r['kernels_us']:12.1f}{r['python_us']:11.1f}{r['loop_over_mujoco_in_run']:8.3f}")
+    lines.append("timers' run: wall / CPU time " + ", ".join(
+        f"{r['suspension']} {r['timed_run_wall_over_cpu']:.3f}" for r in res)
+        + " (above 1: preempted, the timer columns less certain)")
     lines.append("ratio: loop / bare by CPU time a step (target <= 1.15); mj_step: inside "
                  "mj_step (the run's includes its control callback, the compiled kernels), "
                  "solve: its constraint solve (MuJoCo's timers, wall clock); ratio*: against "
-                 "the bare loop with the run's solve time in place of its own")
+                 "the bare loop with the run's solve time in place of its own; kernels: the "
+                 "callback's time a step, python: the loop's time outside mj_step, in-run: "
+                 "the loop's wall time over MuJoCo's own work in the same run")
     if "compliant" in {r["suspension"] for r in res} and "rigid" in {r["suspension"] for r in res}:
         c = next(r for r in res if r["suspension"] == "compliant")
         g = next(r for r in res if r["suspension"] == "rigid")
