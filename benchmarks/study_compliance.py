@@ -3,7 +3,13 @@ against the conventional approach, compliant against rigid, with and without sta
 alignment, on NEDC, FTP-75, HWFET, WLTC and US06 (multibody model, EBM tyre).
 
     .venv/bin/python benchmarks/study_compliance.py [--workers 2] [--out runs/study_compliance]
-        [--toe 0.2] [--camber -1.0] [--cycles nedc,ftp75,hwfet,wltc,us06]
+        [--toe 0.2] [--camber -1.0] [--cycles nedc,ftp75,hwfet,wltc,us06] [--thermal off]
+
+The tyres run in their operating condition (``--thermal off``, the paper's assumption and
+the conventional approach's, which has no thermal model), so that "vs conventional"
+compares like with like and the suspension is the only difference; ``--thermal cold``
+(the run's default, a cold start at the cycle's regulatory temperature) or ``warm`` runs
+the study with the thermal model.
 
 Writes ``study.json`` and ``study.md`` (the tables of docs/multibody_sim.md) into --out and
 prints them. Dynamic toe and camber are the left wheels' (the right ones mirror them),
@@ -27,14 +33,16 @@ def one(job):
     from mjroll.run import run_cycle
     from mjroll.vehicle import Alignment
 
-    cycle, suspension, toe, camber = job
+    cycle, suspension, toe, camber, thermal = job
     al = Alignment.from_deg(toe_front_deg=toe, toe_rear_deg=toe, camber_front_deg=camber,
                             camber_rear_deg=camber)
     t0 = time.perf_counter()
-    r = run_cycle(cycle, "multibody", alignment=al, options={"suspension": suspension})
+    r = run_cycle(cycle, "multibody", alignment=al, options={"suspension": suspension},
+                  thermal=thermal)
     ts, s = r.timeseries, r.summary
     moving = ts["speed_mps"].to_numpy() > 0.5
     out = {"cycle": cycle, "suspension": suspension, "toe_deg": toe, "camber_deg": camber,
+           "thermal_mode": s.get("thermal_mode"),
            "rolling_loss_kJ": s["rolling_loss_J"] / 1e3,
            "conventional_kJ": s["rolling_loss_conventional_J"] / 1e3,
            "rel_diff_pct": 100 * s["rolling_loss_rel_diff"],
@@ -86,8 +94,9 @@ def main() -> None:
     ap.add_argument("--toe", type=float, default=0.2)
     ap.add_argument("--camber", type=float, default=-1.0)
     ap.add_argument("--cycles", default="nedc,ftp75,hwfet,wltc,us06")
+    ap.add_argument("--thermal", default="off", choices=("off", "cold", "warm"))
     a = ap.parse_args()
-    jobs = [(c, s, t, k) for c in a.cycles.split(",") for (t, k) in ((0.0, 0.0),
+    jobs = [(c, s, t, k, a.thermal) for c in a.cycles.split(",") for (t, k) in ((0.0, 0.0),
                                                                      (a.toe, a.camber))
             for s in ("compliant", "rigid")]
     rows = []
