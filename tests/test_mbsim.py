@@ -155,6 +155,32 @@ def test_loop_closure_gap_is_the_anchor_distance():
     assert loop_closure_gap_m(m, d) == pytest.approx(0.5, rel=1e-9)
 
 
+def test_solver_option_is_set_for_the_run_and_restored():
+    """``SimOptions.solver`` sets MuJoCo's constraint solver for the run only: the summary
+    names it, the model's own solver is back afterwards, a short run follows the same speed
+    trace with PGS as with the model's solver once it moves (a different solver, the same
+    physics), and
+    an unknown name is an input error naming the option."""
+    with pytest.raises(InputError, match="solver"):
+        SimOptions(solver="Jacobi")
+    m, d = tc.build()
+    own = int(m.opt.solver)
+    trace = Trace([0, 1, 4, 6], [0, 0, 5, 0])
+    runs = {}
+    for solver in ("PGS", None):
+        runs[solver] = simulate_cycle(m, d, trace, get_model("constant").fast(),
+                                      driver_params=_driver(),
+                                      options=SimOptions(solver=solver, settle_s=0.2))
+        assert int(m.opt.solver) == own
+    assert runs["PGS"].summary["solver"] == "mjSOL_PGS"
+    assert runs[None].summary["solver"] == mujoco.mjtSolver(own).name
+    # once the trace moves off (the short settling still rings differently at rest), to
+    # 2 mm/s on a 5 m/s hill (measured 0.5 mm/s: the solvers stop at different residuals)
+    moving = runs[None].series["time_s"] >= 1.0
+    assert np.allclose(runs["PGS"].series["speed_mps"][moving],
+                       runs[None].series["speed_mps"][moving], atol=2e-3)
+
+
 def test_run_must_start_standing():
     m, d = tc.build()
     with pytest.raises(InputError):
