@@ -155,6 +155,32 @@ def test_loop_closure_gap_is_the_anchor_distance():
     assert loop_closure_gap_m(m, d) == pytest.approx(0.5, rel=1e-9)
 
 
+def test_solver_option_is_set_for_the_run_and_restored():
+    """``SimOptions.solver`` sets MuJoCo's constraint solver for the run only: the summary
+    names it, the model's own solver is back afterwards, a short run follows the same speed
+    trace with PGS as with the model's solver once it moves (a different solver, the same
+    physics), and
+    an unknown name is an input error naming the option."""
+    with pytest.raises(InputError, match="solver"):
+        SimOptions(solver="Jacobi")
+    m, d = tc.build()
+    own = int(m.opt.solver)
+    trace = Trace([0, 1, 4, 6], [0, 0, 5, 0])
+    runs = {}
+    for solver in ("PGS", None):
+        runs[solver] = simulate_cycle(m, d, trace, get_model("constant").fast(),
+                                      driver_params=_driver(),
+                                      options=SimOptions(solver=solver, settle_s=0.2))
+        assert int(m.opt.solver) == own
+    assert runs["PGS"].summary["solver"] == "mjSOL_PGS"
+    assert runs[None].summary["solver"] == mujoco.mjtSolver(own).name
+    # once the trace moves off (the short settling still rings differently at rest), to
+    # 2 mm/s on a 5 m/s hill (measured 0.5 mm/s: the solvers stop at different residuals)
+    moving = runs[None].series["time_s"] >= 1.0
+    assert np.allclose(runs["PGS"].series["speed_mps"][moving],
+                       runs[None].series["speed_mps"][moving], atol=2e-3)
+
+
 def test_run_must_start_standing():
     m, d = tc.build()
     with pytest.raises(InputError):
@@ -182,6 +208,43 @@ def test_multibody_model_through_run_cycle():
     assert set(required_columns()) <= set(res.timeseries.columns)
     # zero alignment, constant RRC: the loss is the conventional one to the distance driven
     assert s["rolling_loss_rel_diff"] == pytest.approx(0.0, abs=5e-3)
+
+
+@pytest.mark.parametrize("suspension", ["compliant", "rigid"])
+def test_default_settings_keep_the_loss_at_half_the_step(suspension):
+    """The run's default settings (``discrete`` at 5 ms, the model's CG solver, the EBM
+    tyre every 4th step, a cold start) against the same run at 2.5 ms, on FTP-75's first
+    hill (0-125 s, rest to rest), for both suspensions. Bounds from the documented step
+    check (docs/multibody_sim.md, "Time step, integrator and solver"): the whole cycle's
+    loss within 0.01 % of the half-step run, here ten times tighter (1e-5; measured about
+    1e-6 on this segment); every wheel's dynamic toe within 0.005 deg (measured 0.0006 deg
+    compliant, 0.0023 deg rigid); the energy residual <= 0.05 % and the loop closure
+    <= 0.1 mm at both steps."""
+    from mjroll.cycles import Cycle, load_cycle
+    from mjroll.multibody import build, sim
+    from mjroll.run import run_cycle
+
+    ftp = load_cycle("ftp75")
+    keep = ftp.time_s <= 125.0
+    cyc = Cycle("ftp75-hill1", ftp.time_s[keep], ftp.speed_mps[keep])
+    opts = {"suspension": suspension}
+    ref = run_cycle(cyc, "multibody", options=opts)
+    s = ref.summary
+    assert (s["timestep_s"], s["integrator"], s["suspension"]) == (
+        sim.DEFAULT_TIMESTEP_S, f"mjINT_{sim.DEFAULT_INTEGRATOR.upper()}", suspension)
+    assert s["solver"] == f"mjSOL_{build.SOLVER}"
+    half = run_cycle(cyc, "multibody", options={**opts,
+                                                "timestep_s": 0.5 * sim.DEFAULT_TIMESTEP_S})
+    h = half.summary
+    assert h["timestep_s"] == 0.5 * sim.DEFAULT_TIMESTEP_S
+    assert s["rolling_loss_J"] == pytest.approx(h["rolling_loss_J"], rel=1e-5)
+    a, b = ref.timeseries, half.timeseries
+    assert np.array_equal(a["time_s"].to_numpy(), b["time_s"].to_numpy())
+    for c in ("FL", "FR", "RL", "RR"):
+        assert np.max(np.abs(a[f"toe_{c}_deg"] - b[f"toe_{c}_deg"])) < 0.005
+    for x in (s, h):
+        assert x["energy_balance_residual_rel"] <= 5e-4
+        assert x["loop_closure_max_m"] <= 1e-4
 
 
 def test_exemplary_cycle_is_eudc_then_first_ece15():

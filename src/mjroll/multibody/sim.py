@@ -55,6 +55,8 @@ INTEGRATORS = {"Euler": mujoco.mjtIntegrator.mjINT_EULER,
                "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
                "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
                "discrete": mujoco.mjtIntegrator.mjINT_DISCRETE}
+SOLVERS = {"PGS": mujoco.mjtSolver.mjSOL_PGS, "CG": mujoco.mjtSolver.mjSOL_CG,
+           "NEWTON": mujoco.mjtSolver.mjSOL_NEWTON}   # names in any case
 
 
 @dataclass(frozen=True)
@@ -82,7 +84,7 @@ class SimOptions:
         ``"interpreted"`` (see :mod:`mjroll.multibody.stepper`).
     steering_rate_hz : rate of the lateral controller (a whole number of steps; a driver's
         steering bandwidth is a few Hz, so 50 Hz resolves it; every update is a chunk
-        boundary of the compiled loop).
+        boundary of the compiled loop unless it falls on another one).
     check_validity : stop with InfeasibleError when a wheel leaves the road or the body
         pitches beyond ``max_pitch_rad`` (False: run on; the caller flags the samples).
     max_pitch_rad : bound of the body's pitch (mjroll.feasibility.MAX_PITCH_DEG), rad.
@@ -94,14 +96,15 @@ class SimOptions:
         (docs/roads.md, "Energy by mechanism"). :func:`simulate` sets
         :data:`ROUTE_SOLVER_TOLERANCE` for a route and keeps the model's on the flat road
         (whose results stay those of earlier releases).
-    solver : the constraint solver for the run, ``"CG"``, ``"NEWTON"`` or ``"PGS"`` (None
-        keeps the model's CG). :func:`simulate` takes :data:`ROUTE_SOLVER` on a route: on a
+    solver : MuJoCo's constraint solver for the run, ``"CG"``, ``"NEWTON"`` or ``"PGS"`` in
+        any case (None keeps the model's, ``build.SOLVER``, CG). :func:`simulate` takes :data:`ROUTE_SOLVER` on a route: on a
         rough road CG needs twice its flat-road iterations (19.5 against 9.7 per step on
         class C), Newton one (``benchmarks/bench_route.py``, docs/roads.md).
     """
 
     timestep_s: float | None = None
     integrator: str | None = None
+    solver: str | None = None
     disable_collision: bool = True
     output_rate_hz: float = 10.0
     control_rate_hz: float = 100.0
@@ -115,11 +118,10 @@ class SimOptions:
     drag_coeff_Ns2pm2: float = 0.0
     tyre_eval_every: int = 1
     step_mode: str | None = None
-    steering_rate_hz: float = 50.0
+    steering_rate_hz: float = 50.0   # DEFAULT_STEERING_RATE_HZ
     check_validity: bool = True
     max_pitch_rad: float = math.radians(MAX_PITCH_DEG)
     solver_tolerance: float | None = None
-    solver: str | None = None
 
     def __post_init__(self):
         for name in ("output_rate_hz", "control_rate_hz", "loop_closure_bound_m",
@@ -135,6 +137,9 @@ class SimOptions:
         if self.integrator is not None and self.integrator not in INTEGRATORS:
             raise InputError(f"must be one of {', '.join(INTEGRATORS)}, got "
                              f"{self.integrator!r}", source="integrator")
+        if self.solver is not None and str(self.solver).upper() not in SOLVERS:
+            raise InputError(f"must be one of {', '.join(SOLVERS)}, got {self.solver!r}",
+                             source="solver")
 
 
 def whole_steps(period_s: float, dt: float, source: str) -> int:
@@ -279,7 +284,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     the state at its own rate, for a Rerun recording of the 3D scene. ``thermal`` (a
     :class:`mjroll.tyre.thermal.WheelThermal` of the four wheels) runs the tyre temperatures
     at its slow rate and scales the tyres' rolling resistance (``rr_scale``). The model's time
-    step, integrator and flags are set for the run and restored after it. ``steering``
+    step, integrator, solver and flags are set for the run and restored after it. ``steering``
     (issue 12) is a :class:`Steering`: every ``steering_rate_hz`` (an option) its lateral
     controller turns the car's pose into a steering-wheel angle and its rack hook moves the
     rack (None: the rack stays where it is). ``road`` (issue 15) is a
@@ -294,18 +299,14 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     saved_opt = (float(model.opt.timestep), int(model.opt.integrator),
                  int(model.opt.disableflags), float(model.opt.tolerance), int(model.opt.solver))
     try:
-        if opt.solver is not None:
-            try:
-                model.opt.solver = getattr(mujoco.mjtSolver, f"mjSOL_{opt.solver.upper()}")
-            except AttributeError:
-                raise InputError(f"unknown solver {opt.solver!r} (CG, NEWTON, PGS)",
-                                 source="solver") from None
         if opt.timestep_s is not None:
             model.opt.timestep = opt.timestep_s
         if opt.solver_tolerance is not None:
             model.opt.tolerance = opt.solver_tolerance
         if opt.integrator is not None:
             model.opt.integrator = INTEGRATORS[opt.integrator]
+        if opt.solver is not None:
+            model.opt.solver = SOLVERS[opt.solver.upper()]
         if model.opt.integrator == mujoco.mjtIntegrator.mjINT_RK4:
             raise InputError("RK4 calls the control callback at each of its stages; use "
                              "Euler, implicit, implicitfast or discrete", source="integrator")
@@ -809,11 +810,24 @@ class Steering:
         self.angle_rad = 0.0
 
 
-# Run settings of the SUV, chosen by measurement (docs/multibody_sim.md, "Time step and
-# integrator"): halving the step changes the FTP-75 loss by less than 0.01 %.
-DEFAULT_TIMESTEP_S = 0.005
+# Run settings of the SUV, chosen by measurement on whole cycles (docs/multibody_sim.md, "Time
+# step, integrator and solver", with the commands; benchmarks/bench_multibody.py).
+#
+# Integrator: "discrete" is the only one of MuJoCo's under which the bushings, the arms'
+# torsional rates and the anti-roll bars (joint and tendon stiffness) are stable: Euler and
+# implicitfast integrate joint stiffness explicitly and the compliant car diverges under
+# them. Step: 5 ms, from the step-halving check of benchmarks/bench_multibody.py --halving
+# (figures in docs/multibody_sim.md); the driver's 100 Hz period is 2 steps.
 DEFAULT_INTEGRATOR = "discrete"
-DEFAULT_TYRE_EVAL_EVERY = 4  # docs/multibody_sim.md
+DEFAULT_TIMESTEP_S = 0.005
+# Constraint solver: None keeps the model file's (build.SOLVER, CG); SimOptions.solver and
+# the bench's --solver try the others.
+DEFAULT_SOLVER = None
+# The tyre model's fast path every 4th step per wheel, staggered (docs/multibody_sim.md).
+DEFAULT_TYRE_EVAL_EVERY = 4
+# The lateral controller's rate: a driver's steering bandwidth is a few Hz, 50 Hz resolves
+# it; every update is a chunk boundary of the compiled loop.
+DEFAULT_STEERING_RATE_HZ = 50.0
 
 
 def simulate(cycle, vehicle, tyre, alignment, options=None):
@@ -882,22 +896,24 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     tp = TyreElementParams(unloaded_radius_m=r0,
                            radial_stiffness_Npm=hp.TYRE_VERTICAL_STIFFNESS_NPM,
                            radial_damping_Nspm=hp.TYRE_VERTICAL_DAMPING_NSPM)
+    fast = tyre.fast()
+    every = options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)
     so = SimOptions(timestep_s=timestep, output_rate_hz=rate, check_validity=not allow,
                     integrator=options.get("integrator") or DEFAULT_INTEGRATOR,
+                    solver=options.get("solver") or (ROUTE_SOLVER if options.get("route")
+                                                     is not None else DEFAULT_SOLVER),
                     step_mode=options.get("step_mode"),
                     settle_s=float(options.get("settle_s", 1.5)),
                     loop_closure_bound_m=float(options.get("loop_closure_bound_m", 1e-4)),
                     road_z_m=road_z, drag_coeff_Ns2pm2=drag,
-                    steering_rate_hz=float(options.get("steering_rate_hz") or 50.0),
+                    steering_rate_hz=float(options.get("steering_rate_hz")
+                                           or DEFAULT_STEERING_RATE_HZ),
                     solver_tolerance=(ROUTE_SOLVER_TOLERANCE if options.get("route") is not None
                                       else None),
-                    solver=options.get("solver") or (ROUTE_SOLVER if options.get("route")
-                                                     is not None else None),
-                    tyre_eval_every=int(options.get("tyre_eval_every", DEFAULT_TYRE_EVAL_EVERY)))
+                    tyre_eval_every=int(every))
     sampler = options.get("frame_sampler")
     if sampler is not None:
         sampler.bind(model, wheel_radius_m=r0)
-    # the EBM's fast path carries its table: the element evaluates it in its kernels
     conditions = options.get("thermal")
     wheel_thermal = None
     if conditions is not None and conditions.enabled:
@@ -928,7 +944,7 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
         steering = Steering(controller, RackSteering(model, info))
     elif lookup is not None and abs(route.curvature_1pm).max() > 0.0:
         raise InputError("a route with curves needs the steering", source="steering")
-    run = simulate_cycle(model, data, cycle, tyre.fast(), driver_params=dp, tyre_params=tp,
+    run = simulate_cycle(model, data, cycle, fast, driver_params=dp, tyre_params=tp,
                          options=so, progress=options.get("progress"), frame_sampler=sampler,
                          thermal=wheel_thermal, steering=steering, road=lookup,
                          road_start_s_m=float(options.get("route_start_s_m", 0.0)))
