@@ -25,7 +25,6 @@ is measured in docs/halfcar.md (below 1e-5 relative at the default 10 Hz).
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from typing import Any, Mapping
@@ -351,6 +350,16 @@ def route_response(t, x, ff, fr, cycle, route, vehicle: Vehicle, *, contact_leng
     return x2, ff2, fr2, extra
 
 
+def _rows(a: np.ndarray, idx: list[int]) -> np.ndarray:
+    """``a[idx]``, as a view where the rows are evenly spaced (no copy)."""
+    if len(idx) == 1:
+        return a[idx[0]:idx[0] + 1]
+    step = idx[1] - idx[0]
+    if step > 0 and list(idx) == list(range(idx[0], idx[-1] + 1, step)):
+        return a[idx[0]:idx[-1] + 1:step]
+    return a[idx]
+
+
 # --- the vehicle model of mjroll.run --------------------------------------------------------
 def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
              options: Mapping[str, Any] | None = None):
@@ -398,7 +407,8 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
     keys = [(c[0], alpha[i, 0], gamma[i, 0]) for i, c in enumerate(CORNERS)]
     rows = sorted(set(keys), key=keys.index)
     pick = [keys.index(k) for k in rows]
-    res = evaluate_tyre(tyre, fz[pick], v[None, :], alpha[pick], gamma[pick],
+    fz_pick = _rows(fz, pick)
+    res = evaluate_tyre(tyre, fz_pick, v[None, :], alpha[pick], gamma[pick],
                         bool(options.get("tyre_exact")))
     back = [rows.index(k) for k in keys]
     m = len(rows)
@@ -419,14 +429,13 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
 
         t_th = time.perf_counter()
         p_rr = frr_d * v
-        if np.any(alpha[pick]):
+        if any(alpha[i, 0] for i in pick):
             p_rr *= np.cos(alpha[pick])          # V_x = V cos(alpha)
         p_oth = loss_d - p_rr
         # the run's own mode and its counterfactual (cold <-> warm) in one pass: they share
         # the grid work; run.mjroll.thermal_outcomes takes the latter from ModelResult.thermal
-        other = dataclasses.replace(thermal, mode="warm" if thermal.mode == "cold" else "cold",
-                                    tyre_start_c=None)
-        tser, tcf = tm.integrate_modes(t, p_rr, p_oth, v, fz[pick], [thermal, other],
+        other = tm.counterfactual(thermal)
+        tser, tcf = tm.integrate_modes(t, p_rr, p_oth, v, fz_pick, [thermal, other],
                                        tm.iso_heat_W(tyre), tyre.pressure_exponent,
                                        full=[True, False])
         scale = tser.scale
@@ -434,16 +443,18 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         loss_d = scale * p_rr
         loss_d += p_oth                 # the loss with the rolling part scaled
         # the loss from the start to a grid sample, summed over the four wheels, per mode
-        count = np.bincount(back, minlength=m)
+        count = [back.count(j) for j in range(m)]
         series = {thermal.mode: (tser, True), other.mode: (tcf, True), "off": (tser, False)}
+
+        def by_cause(ser):
+            et, ep = ser.extra_temperature_J.tolist(), ser.extra_pressure_J.tolist()
+            return (float(sum(et[j] for j in back)), float(sum(ep[j] for j in back)))
+
         model_thermal = {
             "cumulative_J": functools.partial(tm.cumulative_loss_J, series=series,
                                               weights=count),
-            "extra_by_cause_J": {
-                mode: (float(np.sum(ser.extra_temperature_J[back])),
-                       float(np.sum(ser.extra_pressure_J[back])))
-                for mode, ser in ((thermal.mode, tser), (other.mode, tcf))},
-            "state": tm.state_summary(tser, back)}
+            "extra_by_cause_J": {thermal.mode: by_cause(tser), other.mode: by_cause(tcf)},
+            "state": tm.state_summary(tser, back), "time_s": t}
         thermal_wall = time.perf_counter() - t_th
     frr = frr_d[back]
     fy = np.broadcast_to(res.lateral_force_N, (m, n))[back]

@@ -447,7 +447,8 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
 
     from mjroll.tyre import thermal as tm
 
-    t = ts["time_s"].to_numpy(dtype=float)
+    t = (precomputed["time_s"] if precomputed is not None and "time_s" in precomputed
+         else ts["time_s"].to_numpy(dtype=float))
     if t.size < 2:
         return {"thermal_mode": conditions.mode}
     mode = conditions.mode
@@ -499,8 +500,8 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
     phases = [(_phase_key(p.name), p.start_s - cycle.start_s, p.end_s - cycle.start_s)
               for p in getattr(cycle, "phases", ())]
     # the phases' first and last segments (a phase's segments start inside it)
-    bounds = np.searchsorted(t[:-1] - t[0], [(a - 1e-9, b - 1e-9) for _, a, b in phases]
-                             ).reshape(-1, 2)
+    bounds = np.searchsorted(t[:-1] - t[0] if t[0] else t[:-1],
+                             [(a - 1e-9, b - 1e-9) for _, a, b in phases]).reshape(-1, 2)
     # the loss from the start to the end and to the phases' bounds, per mode
     at = cum(np.concatenate(([t.size - 1], bounds.ravel())))
     run_series = float(at[mode][0])

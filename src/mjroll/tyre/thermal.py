@@ -598,6 +598,14 @@ class ThermalConditions:
         return asdict(self)
 
 
+@functools.lru_cache(maxsize=64)
+def counterfactual(conditions: ThermalConditions) -> ThermalConditions:
+    """The other start of a run's conditions (cold <-> warm, from the soak at the ambient):
+    its counterfactual (kept: the conditions' validation costs tens of microseconds)."""
+    return replace(conditions, mode="warm" if conditions.mode == "cold" else "cold",
+                   tyre_start_c=None)
+
+
 def _check_range(value, bounds, source):
     if value is None:
         return
@@ -809,7 +817,7 @@ class ThermalSeries:
         self._tt, self._tw = chain["tt"], chain["tw"]      # at the step boundaries
         self._amb, self._r = chain["ambient_K"], (chain["r_t"], chain["r_w"])
         self._p_g0, self._p_slope = chain["p_g0"], chain["p_slope"]
-        rows = grid.rows
+        rows = slice(None) if grid.identity else grid.rows
         self.loss_J, self.loss_rolling_base_J = chain["loss"][rows], grid.base[rows]
         self.extra_temperature_J = chain["extra_t"][rows]
         self.extra_pressure_J = chain["extra_p"][rows]
@@ -882,19 +890,26 @@ class ThermalSeries:
         rows = list(range(len(wheels))) if rows is None else rows
         m = self._tt.shape[0]
         c = self._amb - ZERO_C_K
-        # tread and gas [degC] at the step boundaries, then both at once onto the grid
-        # (linear in time between the boundaries, as the states are); the pressure [kPa]
-        # from the gas temperature (constant volume: linear in it)
-        lin = self._interp(np.concatenate([self._tt + c, self._gas(self._tt, self._tw) + c]))
-        press = lin[m:] * (self._p_slope / 1e3)
-        press += (self._p_g0 - self._p_slope * c) / 1e3
+        # tread and gas [degC] and the pressure [kPa] (constant volume: linear in the gas
+        # temperature) at the step boundaries, then all at once onto the grid (linear in
+        # time between the boundaries, as the states are)
+        vals = np.empty((3 * m, self._tt.shape[1]))
+        tread, gas, press = vals[:m], vals[m:2 * m], vals[2 * m:]
+        np.add(self._tt, c, out=tread)
+        r_t, r_w = self._r
+        np.multiply(self._tt, r_t, out=gas)
+        gas += self._tw * r_w
+        np.multiply(gas, self._p_slope / 1e3, out=press)
+        press += self._p_g0 / 1e3
+        gas += c
+        lin = self._interp(vals)
         scale = self.scale if self._grid.identity else self._held(self._s_k)
         out = {}
         for w, r in zip(wheels, rows):
             d = self._grid.rows[r]
             out[f"tread_temp_{w}_degC"] = lin[d]
             out[f"gas_temp_{w}_degC"] = lin[m + d]
-            out[f"inflation_pressure_{w}_kPa"] = press[d]
+            out[f"inflation_pressure_{w}_kPa"] = lin[2 * m + d]
             out[f"rr_scale_{w}"] = scale[d]
         return out
 
@@ -909,6 +924,17 @@ class ThermalSeries:
         r_t, r_w = self._r
         rows = self._grid.rows
         return self._p_g0 + self._p_slope * (r_t * self._tt[rows, -1] + r_w * self._tw[rows, -1])
+
+    def end_state(self) -> tuple[list, float, list]:
+        """Per input row: the tread temperature at the end [K], its peak over every row [K]
+        and the pressure at the end [Pa], as floats (what :func:`state_summary` reports)."""
+        r_t, r_w = self._r
+        amb, p0, ps = self._amb, self._p_g0, self._p_slope
+        tt = self._tt[:, -1].tolist()
+        tw = self._tw[:, -1].tolist()
+        rows = self._grid.rows
+        return ([amb + tt[d] for d in rows], amb + float(self._tt.max()),
+                [p0 + ps * (r_t * tt[d] + r_w * tw[d]) for d in rows])
 
 
 class _Grid:
@@ -954,27 +980,47 @@ class _Grid:
         dur = np.add.reduceat(hdt, starts)
         dur *= 2.0
         self.dur = dur
+        self.idt = 1.0 / dur
+        self.inv_step = 1.0 / np.diff(self.step_times)
         L = int(self.n_seg[0])
         self.regular = nk >= 2 and bool(np.all(self.n_seg[:-1] == L))
         if self.regular:
-            self.L, self.R = L, (nk - 1) * L          # the blocks, and the last's start
-            self.w3 = w[:self.R].reshape(nk - 1, L)
+            self.L, self.R = L, R = L, (nk - 1) * L    # the blocks, and the last's start
+            # each regular interval's own node weights (its first node: the half-segment
+            # after it only; the one before belongs to the interval before), the next
+            # interval's first node's half-segment (w_in), and the last interval's nodes
+            self.w3 = w3 = w[:R].reshape(nk - 1, L).copy()
+            w3[:, 0] = hdt[starts[:-1]]
+            self.w_last = w[R:].copy()
+            self.w_last[0] = hdt[R]
+            self.dtb3 = self.dt_b[:R].reshape(nk - 1, L)
 
-    def sums(self, x: np.ndarray) -> np.ndarray:
-        """(rows, N) samples -> (rows, intervals) sums of their segments' trapezoids."""
-        rows, nk = x.shape[0], self.nk
+    def sums(self, *xs: np.ndarray) -> np.ndarray:
+        """(rows, N) samples, one array or several -> (all their rows, intervals) sums of
+        their segments' trapezoids (the arrays' rows stacked in order)."""
+        nk = self.nk
+        sizes = [x.shape[0] for x in xs]
+        out = np.empty((sum(sizes), nk))
+        r0 = 0
         if self.regular:
-            out = np.empty((rows, nk))
             R, L = self.R, self.L
-            np.einsum("mql,ql->mq", x[:, :R].reshape(rows, nk - 1, L), self.w3,
-                      out=out[:, :-1])
-            out[:, -1] = x[:, R:] @ self.w[R:]
-            b = x[:, L:R + 1:L] * self.w_in
-        else:
-            out = np.add.reduceat(x * self.w, self.starts, axis=1)
+            b = np.empty((out.shape[0], nk - 1))
+            for x, r in zip(xs, sizes):
+                o = out[r0:r0 + r]
+                np.einsum("mql,ql->mq", x[:, :R].reshape(r, nk - 1, L), self.w3,
+                          out=o[:, :-1])
+                o[:, -1] = x[:, R:] @ self.w_last
+                np.multiply(x[:, L:R + 1:L], self.w_in, out=b[r0:r0 + r])
+                r0 += r
+            out[:, :-1] += b
+            return out
+        for x, r in zip(xs, sizes):
+            o = out[r0:r0 + r]
+            o[:] = np.add.reduceat(x * self.w, self.starts, axis=1)
             b = x[:, self.starts[1:]] * self.w_in
-        out[:, 1:] -= b
-        out[:, :-1] += b
+            o[:, 1:] -= b
+            o[:, :-1] += b
+            r0 += r
         return out
 
     def held(self, x: np.ndarray) -> np.ndarray:
@@ -982,15 +1028,39 @@ class _Grid:
         last interval's)."""
         return np.repeat(x, self.n_grid, axis=1)
 
-    def interp(self, values: np.ndarray) -> np.ndarray:
+    def held_times(self, k: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """(rows, intervals) held on the grid, times (1 or rows, N) samples -> (rows, N)
+        (on a regular grid in one pass, by broadcasting over the blocks)."""
+        if not self.regular:
+            out = self.held(k)
+            out *= x
+            return out
+        rows, nk, R, L = k.shape[0], self.nk, self.R, self.L
+        out = np.empty((rows, self.t.size))
+        np.multiply(k[:, :-1, None], x[:, :R].reshape(x.shape[0], nk - 1, L),
+                    out=out[:, :R].reshape(rows, nk - 1, L))
+        np.multiply(k[:, -1:], x[:, R:], out=out[:, R:])
+        return out
+
+    def interp(self, values: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
         """(rows, intervals + 1) values at the step boundaries -> (rows, N), linear in time
         between them: numpy.interp's formula, slope (t - t_b) + v_b, and the last value at
-        the last sample."""
-        slope = np.diff(values, axis=1)
-        slope /= np.diff(self.step_times)
-        out = np.repeat(slope, self.n_grid, axis=1)
-        out *= self.dt_b
-        out += np.repeat(values[:, :-1], self.n_grid, axis=1)
+        the last sample (into ``out`` if given)."""
+        slope = values[:, 1:] - values[:, :-1]
+        slope *= self.inv_step
+        if out is None:
+            out = np.empty((values.shape[0], self.t.size))
+        if self.regular:
+            rows, nk, R, L = values.shape[0], self.nk, self.R, self.L
+            o3 = out[:, :R].reshape(rows, nk - 1, L)
+            np.multiply(slope[:, :-1, None], self.dtb3, out=o3)
+            o3 += values[:, :nk - 1, None]
+            tail = out[:, R:]
+            np.multiply(slope[:, -1:], self.dt_b[R:], out=tail)
+            tail += values[:, nk - 1:nk]
+        else:
+            np.multiply(np.repeat(slope, self.n_grid, axis=1), self.dt_b, out=out)
+            out += np.repeat(values[:, :-1], self.n_grid, axis=1)
         out[:, -1] = values[:, -1]
         return out
 
@@ -1025,13 +1095,14 @@ def thermal_intervals(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
 class _SpeedPart:
     """What the thermal steps need of a speed trace on a grid, independent of the loads and
     the losses: the interval means of |V|^q and sqrt|V| and of the sidewall conductance
-    G_side (per speed row), and the grid values that the tread conductance combines with
-    the road's (sqrt|V| and h A_tread)."""
+    G_side (per speed row), what follows from them (h A_tread and G_wa per interval), and
+    the grid values that the tread conductance combines with the road's (sqrt|V|, and
+    h A_tread + G_tc)."""
 
     def __init__(self, g: _Grid, sp: np.ndarray, prm: ThermalParams):
         mv, n = sp.shape
         self.sp = sp
-        g_sc = prm.fixed_conductances()[1]
+        g_tc, g_sc, _, _, wheel_ha = prm.fixed_conductances()
         x = np.empty((3 * mv, n))
         vq, vs, side = x[:mv], x[mv:2 * mv], x[2 * mv:]
         np.power(sp, prm.convection_exponent, out=vq)
@@ -1043,10 +1114,16 @@ class _SpeedPart:
         g_sa += g_sc
         side /= g_sa                              # G_side = G_sc h A_s / (G_sc + h A_s)
         h *= prm.tread_area_m2
-        self.vs, self.h_at = vs, h                # sqrt|V|, h A_tread on the grid
+        h += g_tc
+        self.vs, self.h_at_tc = vs, h             # sqrt|V|, h A_tread + G_tc on the grid
         k = g.sums(x)
-        k /= g.dur
+        k *= g.idt
         self.vq_k, self.vs_k, self.side_k = k[:mv], k[mv:2 * mv], k[2 * mv:]
+        self.side_tc_k = self.side_k + g_tc
+        h_k = prm.h0_W_per_m2K + prm.convection_beta * self.vq_k
+        self.ta_tc_k = h_k * prm.tread_area_m2 + g_tc
+        self.g_wa_k = h_k * wheel_ha
+        self.wa_dur_k = self.g_wa_k * g.dur
 
 
 _SPEEDS: dict = {}
@@ -1075,40 +1152,37 @@ def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams) -> _Grid:
     magnitude."""
     g0 = _grid_of(t, rate)
     g = copy.copy(g0)                             # the intervals, then this run's sums
-    m, nk = prr.shape[0], g.nk
+    m = prr.shape[0]
     g.prr, g.poth = prr, poth
-    g.E_rr, g.E_ot = g.sums(prr), g.sums(poth)
+    e = g.sums(prr, poth, fz)                     # (3 m, n_k), one call
+    g.E_rr, g.E_ot, fz_k = e[:m], e[m:2 * m], e[2 * m:]
     g.base = g.E_rr.sum(axis=1)
     g.E_ot_sum = g.E_ot.sum(axis=1)
-    fz_k = g.sums(fz)
-    fz_k /= g.dur
-    v = _speed_part(g0, sp, prm)
+    v = g.speed = _speed_part(g0, sp, prm)
     # interval-mean conductances: the trapezoid of their grid values (they enter the balance
     # linearly, G theta; the means of V^q and sqrt(V) alone, put through the series
     # formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill). Only the
     # series combinations G_tread and G_side need the grid: the wheel's and the road's
     # conductances are linear in V^q and sqrt(V); the load enters through a(Fz)^(1/2) ~
     # Fz^(1/6), taken at the interval's mean load (the load changes by a few per cent
-    # within an interval).
-    g_tc, _, _, _, wheel_ha = prm.fixed_conductances()
-    road_k = (4.0 * TREAD_WIDTH_M * prm.tread_net_fraction * prm.effusivity_pair
-              * np.sqrt(contact_half_length_m(fz_k, prm) / (2.0 * math.pi)))   # (m, n_k)
-    g_surf = g.held(road_k)
-    g_surf *= v.vs
-    g_surf += v.h_at                              # h A_t + G_road
-    y = g_surf * g_tc
-    g_surf += g_tc
-    y /= g_surf                                   # G_tread = G_tc G_surf / (G_tc + G_surf)
+    # within an interval). The road: road_contact_conductance, 4 w f e* sqrt(a V / 2 pi),
+    # with a = a_ref (Fz / Fz_ref)^(1/3) (contact_half_length_m).
+    g_tc = prm.fixed_conductances()[0]
+    fz_k *= g.idt
+    np.maximum(fz_k, 0.0, out=fz_k)
+    road_k = np.power(fz_k, 1.0 / 6.0, out=fz_k)
+    road_k *= (4.0 * TREAD_WIDTH_M * prm.tread_net_fraction * prm.effusivity_pair
+               * math.sqrt(prm.contact_half_length_ref_m / (2.0 * math.pi))
+               / prm.contact_load_ref_N ** (1.0 / 6.0))            # (m, n_k)
+    g.road_k = road_k
+    # G_tread = G_tc G_surf / (G_tc + G_surf) = G_tc - G_tc^2 / (G_tc + h A_t + G_road)
+    y = g.held_times(road_k, v.vs)
+    y += v.h_at_tc
+    np.divide(g_tc * g_tc, y, out=y)
     y = g.sums(y)
-    y /= g.dur
-    y += v.side_k
-    g.g_out = y
-    h_k = prm.h0_W_per_m2K + prm.convection_beta * v.vq_k
-    g.g_road = np.broadcast_to(road_k * v.vs_k, (m, nk))
-    g.g_ta = np.broadcast_to(h_k * prm.tread_area_m2, (m, nk))
-    surf = g.g_ta + g.g_road
-    g.g_tread = g_tc * surf / (g_tc + surf)
-    g.g_wa = np.broadcast_to(h_k * wheel_ha, (m, nk))
+    y *= g.idt
+    g.g_out = np.subtract(v.side_tc_k, y, out=y)  # G_out = G_tread + G_side
+    g.g_wa = v.g_wa_k
     return g
 
 
@@ -1129,37 +1203,35 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     st0 = states[0]
     m, nk = g.E_rr.shape
     hh = 0.5 * st0._fixed[2]
-    hh2 = hh * hh
-    idt = 1.0 / g.dur
+    idt = g.idt
     kt, kw = st0.c_t * idt, st0.c_w * idt
-    half_out, half_wa = 0.5 * g.g_out, 0.5 * g.g_wa
-    a11 = kt + half_out
-    a11 += hh
-    a22 = kw + half_wa
-    a22 += hh
-    b11 = kt - half_out
-    b11 -= hh
-    b22 = kw - half_wa
-    b22 -= hh
-    idet = a11 * a22
-    idet -= hh2
-    np.divide(1.0, idet, out=idet)
+    # step_trapezoidal's system: a11 = kt + G_out/2 + hh, a22 = kw + G_wa/2 + hh, and
+    # b11 = kt - G_out/2 - hh = 2 kt - a11, b22 = 2 kw - a22, so with det = a11 a22 - hh^2:
+    # M11 = (a22 b11 + hh^2) / det = 2 kt a22 / det - 1, M22 = 2 kw a11 / det - 1,
+    # M12 = 2 kw hh / det, M21 = 2 kt hh / det; the heat's: a22 / (det dt), hh / (det dt)
+    a11 = g.g_out * 0.5
+    a11 += kt + hh
+    a22 = g.g_wa * 0.5
+    a22 += kw + hh                                # (1 or m, n_k): the speed's
+    inv = a11 * a22
+    inv -= hh * hh
+    np.divide(1.0, inv, out=inv)
     coef = np.empty((m, 8, nk))
-    q_t = a22 * idet
-    q_t *= idt                                   # heat -> th_t^+
-    q_w = idet * (hh * idt)                      # heat -> th_w^+
-    np.multiply(a22, b11, out=coef[:, 0])
-    coef[:, 0] += hh2
-    coef[:, 0] *= idet                           # M11 = (a22 b11 + hh^2) / det
-    np.multiply(kw, idet * (2.0 * hh), out=coef[:, 1])   # M12 = (a22 + b22) hh / det
-    np.multiply(kt, idet * (2.0 * hh), out=coef[:, 2])   # M21 = (a11 + b11) hh / det
-    np.multiply(a11, b22, out=coef[:, 3])
-    coef[:, 3] += hh2
-    coef[:, 3] *= idet                           # M22 = (a11 b22 + hh^2) / det
-    np.multiply(q_t, g.E_rr, out=coef[:, 4])
-    np.multiply(q_t, g.E_ot, out=coef[:, 5])
-    np.multiply(q_w, g.E_rr, out=coef[:, 6])
-    np.multiply(q_w, g.E_ot, out=coef[:, 7])
+    t22 = inv * a22
+    np.multiply(t22, 2.0 * kt, out=coef[:, 0])
+    coef[:, 0] -= 1.0                            # M11
+    inv *= 2.0 * hh                              # 2 hh / det
+    np.multiply(inv, kw, out=coef[:, 1])         # M12
+    np.multiply(inv, kt, out=coef[:, 2])         # M21
+    inv *= a11
+    np.multiply(inv, kw / hh, out=coef[:, 3])
+    coef[:, 3] -= 1.0                            # M22
+    t22 *= idt                                   # heat -> th_t^+
+    np.multiply(t22, g.E_rr, out=coef[:, 4])
+    np.multiply(t22, g.E_ot, out=coef[:, 5])
+    np.multiply(coef[:, 2], 0.5 / st0.c_t, out=t22)   # heat -> th_w^+: M21 / (2 kt dt)
+    np.multiply(t22, g.E_rr, out=coef[:, 6])
+    np.multiply(t22, g.E_ot, out=coef[:, 7])
     coef = coef.tolist()                         # per wheel: 8 lists over the intervals
     exp = math.exp
     lt, lw = array.array("d"), array.array("d")
@@ -1182,7 +1254,9 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
         for i in range(m):
             th_t = pt = st.th_t[0]
             th_w = pw = st.th_w[0]              # the previous state (none yet: the same)
+            app_t(th_t)                         # kept twice: the first's previous
             app_t(th_t)
+            app_w(th_w)
             app_w(th_w)
             for a, b, c, d, e, f, u, v in zip(*coef[i]):
                 # the multiplier at the step's midpoint, extrapolated (WheelThermal._midpoint)
@@ -1197,8 +1271,9 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
                 app_t(th_t)
                 app_w(th_w)
     n_mode = len(states)
-    X = np.frombuffer(lt + lw).reshape(2, n_mode, m, nk + 1)     # tread, wheel
-    TT, TW = X[0], X[1]
+    # tread, wheel; per start and wheel the states th_-1 (= th_0), th_0 .. th_nk
+    X = np.frombuffer(lt + lw).reshape(2, n_mode, m, nk + 2)
+    TT, TW = X[0, :, :, 1:], X[1, :, :, 1:]
     # what the steps give, every start at once (n_mode, m, n_k): the multipliers again
     # (vectorised: the same formulas on the same states; np.exp and np.power may differ
     # from the loop's by an ulp), the temperature factor's logarithm, the heat the steps
@@ -1206,23 +1281,30 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     # each cause its share of the logarithm (exact, additive)
     c = np.array(consts).T[:, :, None, None]                  # (6, n_mode, 1, 1)
     a_s = st0.params.rr_sensitivity_per_K
-    mid = X[..., :-1] * 1.5                                   # the steps' midpoints
-    mid[..., 1:] -= 0.5 * X[..., :-2]
-    mid[..., 0] -= 0.5 * X[..., 0]
+    mid = X[..., 1:-1] * 1.5                                  # the steps' midpoints
+    mid -= 0.5 * X[..., :-2]
     mid_t, mid_w = mid[0], mid[1]
-    LN_FT = c[0] - a_s * mid_t
-    x = c[1] + c[2] * mid_t + c[3] * mid_w
-    with np.errstate(invalid="ignore", divide="ignore"):
-        if x.min() > 0.0:
-            S = np.exp(LN_FT) * np.power(x, c[4])
-        else:
+    LN_FT = mid_t * -a_s
+    LN_FT += c[0]
+    x = mid_t * c[2]
+    x += mid_w * c[3]
+    x += c[1]
+    if x.min() > 0.0:
+        S = np.exp(LN_FT)
+        S *= np.power(x, c[4])
+    else:
+        with np.errstate(invalid="ignore", divide="ignore"):
             S = np.exp(LN_FT) * np.where(x > 0.0, np.power(x, c[4]), 1.0)
-        LOSS = np.sum(S * g.E_rr, axis=2) + g.E_ot_sum
-        EXTRA = (S - 1.0) * g.E_rr
-        ln_s = np.log(S)
-        share_t = np.where(np.abs(ln_s) > 1e-15, LN_FT / ln_s, 0.5)
-    EXTRA_T = np.sum(EXTRA * share_t, axis=2)
-    EXTRA_P = np.sum(EXTRA, axis=2) - EXTRA_T
+    ln_s = np.log(S)
+    share_t = np.full(S.shape, 0.5)
+    np.divide(LN_FT, ln_s, out=share_t, where=np.abs(ln_s) > 1e-15)
+    EXTRA = S - 1.0
+    EXTRA *= g.E_rr
+    EXTRA_SUM = EXTRA.sum(axis=2)
+    LOSS = EXTRA_SUM + (g.base + g.E_ot_sum)
+    EXTRA *= share_t
+    EXTRA_T = EXTRA.sum(axis=2)
+    EXTRA_P = EXTRA_SUM - EXTRA_T
     out = []
     for mo, st in enumerate(states):
         tt, tw = TT[mo], TW[mo]
@@ -1230,19 +1312,28 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
                    extra_t=EXTRA_T[mo], extra_p=EXTRA_P[mo], ambient_K=st.ambient_K,
                    r_t=st.r_t, r_w=st.r_w, p_g0=consts[mo][5], p_slope=st._p_abs_per_K)
         if full[mo]:
-            # energy bookkeeping of the steps (vectorised; the loop above is the steps)
-            tm_ = 0.5 * (tt[:, 1:] + tt[:, :-1])
-            wm_ = 0.5 * (tw[:, 1:] + tw[:, :-1])
-            res["rejected"] = np.sum(g.dur * (g.g_out * tm_ + g.g_wa * wm_), axis=1)
+            # energy bookkeeping of the steps (vectorised; the loop above is the steps):
+            # rejected = sum dt (G_out th_t^m + G_wa th_w^m), th^m = (th_k + th_k+1) / 2
+            v = g.speed
+            g_tc = st.params.fixed_conductances()[0]
+            s_t = tt[:, 1:] + tt[:, :-1]
+            s_w = tw[:, 1:] + tw[:, :-1]
+            s_w *= v.wa_dur_k
+            res["rejected"] = 0.5 * (np.einsum("mk,mk->m", s_t, g.g_out * g.dur)
+                                     + s_w.sum(axis=1))
             # road share with the interval-mean conductances (an estimate: the surface
-            # temperature's variation within an interval is not resolved)
-            g_surf = g.g_ta + g.g_road
-            surf = np.divide(g.g_tread * tm_, g_surf, out=np.zeros_like(tm_),
-                             where=g_surf > 0)
-            res["to_road"] = np.sum(g.dur * g.g_road * surf, axis=1)
+            # temperature's variation within an interval is not resolved): the tread
+            # surface's excess G_tread th_t^m / G_surf, and G_tread / G_surf = G_tc / (G_tc
+            # + G_surf)
+            g_road = g.road_k * v.vs_k
+            r = g_road * (g_tc * g.dur)
+            g_road += v.ta_tc_k
+            r /= g_road
+            res["to_road"] = 0.5 * np.einsum("mk,mk->m", s_t, r)
             res["stored"] = st.c_t * (tt[:, -1] - tt[:, 0]) + st.c_w * (tw[:, -1] - tw[:, 0])
         out.append(res)
     return out
+
 
 
 def cumulative_loss_J(index, series: dict, weights=None) -> dict:
@@ -1257,35 +1348,32 @@ def cumulative_loss_J(index, series: dict, weights=None) -> dict:
     g = first._grid
     n = g.t.size
     m = first._tt.shape[0]
-    w = np.bincount(g.rows, None if weights is None else np.asarray(weights, float),
-                    minlength=m).astype(float)
+    if weights is None and g.identity:
+        w = np.ones(m)
+    else:
+        w = np.bincount(g.rows, None if weights is None else np.asarray(weights, float),
+                        minlength=m).astype(float)
     idx = np.minimum(np.atleast_1d(np.asarray(index, dtype=np.int64)), n - 1)
     q = np.searchsorted(g.starts, idx, side="right") - 1
-    # the part of an interval before each sample (its segments a .. i-1), per wheel: the
-    # same for every series
-    part_rr = np.zeros((m, idx.size))
-    part_ot = np.zeros((m, idx.size))
-    for j, (i, a) in enumerate(zip(idx.tolist(), g.starts[q].tolist())):
-        if a < i < n - 1:
-            part_rr[:, j] = (g.prr[:, a:i] + g.prr[:, a + 1:i + 1]) @ g.hdt[a:i]
-            part_ot[:, j] = (g.poth[:, a:i] + g.poth[:, a + 1:i + 1]) @ g.hdt[a:i]
-    q_end = np.where(idx == n - 1, g.starts.size, q)
-    # every series at once: its multipliers (ones for the unscaled), the wheels' weighted
-    # interval energies, their running sums from the start
+    q_end = np.where(idx == n - 1, g.nk, q)
+    # every series at once: the wheels' weighted interval energies (its multipliers, or
+    # none for the unscaled), their running sums from the start, at the intervals' starts
     names = list(series)
-    s3 = np.ones((len(names), m, g.nk))
-    for r, name in enumerate(names):
-        ser, scaled = series[name]
-        if scaled:
-            s3[r] = ser._s_k
-    w_col = w[:, None]
+    s3 = np.stack([ser._s_k if scaled else np.ones_like(ser._s_k)
+                   for ser, scaled in series.values()])
+    e = np.einsum("smk,mk->sk", s3, g.E_rr * w[:, None])
+    e += w @ g.E_ot
     whole = np.zeros((len(names), g.nk + 1))
-    np.cumsum(np.einsum("smk,mk->sk", s3, g.E_rr * w_col) + w @ g.E_ot, axis=1,
-              out=whole[:, 1:])
-    got = (whole[:, q_end] + np.einsum("smj,mj->sj", s3[:, :, q], part_rr * w_col)
-           + w @ part_ot)
+    np.cumsum(e, axis=1, out=whole[:, 1:])
+    got = whole[:, q_end]
+    # the part of an interval before a sample inside it (its segments a .. i-1), per
+    # wheel, with that interval's multiplier
+    for j, (i, a, k) in enumerate(zip(idx.tolist(), g.starts[q].tolist(), q.tolist())):
+        if a < i < n - 1:
+            p_rr = (g.prr[:, a:i] + g.prr[:, a + 1:i + 1]) @ g.hdt[a:i]
+            p_ot = (g.poth[:, a:i] + g.poth[:, a + 1:i + 1]) @ g.hdt[a:i]
+            got[:, j] += s3[:, :, k] @ (p_rr * w) + w @ p_ot
     return dict(zip(names, got))
-
 
 _STARTS: dict = {}
 
@@ -1489,21 +1577,21 @@ def series_columns(tser: ThermalSeries, rows=None, wheels=WHEEL_NAMES) -> dict:
 def state_summary(tser: ThermalSeries, rows=None, wheels=WHEEL_NAMES) -> dict:
     """End and peak tread temperature [degC] and end pressure [kPa] per wheel."""
     rows = list(range(len(wheels))) if rows is None else rows
-    t_end, p_end = tser.tread_temp_end_K(), tser.pressure_end_Pa()
-    return {"tread_temp_end_degC": {w: float(t_end[r] - ZERO_C_K)
-                                    for w, r in zip(wheels, rows)},
-            "tread_temp_max_degC": tser.tread_temp_max_K() - ZERO_C_K,
-            "inflation_pressure_end_kPa": {w: float(p_end[r] / 1e3)
-                                           for w, r in zip(wheels, rows)}}
+    t_end, t_max, p_end = tser.end_state()
+    return {"tread_temp_end_degC": {w: t_end[r] - ZERO_C_K for w, r in zip(wheels, rows)},
+            "tread_temp_max_degC": t_max - ZERO_C_K,
+            "inflation_pressure_end_kPa": {w: p_end[r] / 1e3 for w, r in zip(wheels, rows)}}
 
 
 def heat_balance(tser: ThermalSeries, rows=None) -> dict:
     """Heat input, stored, rejected and to the road, summed over the wheels [J]."""
     rows = list(range(tser.loss_J.size)) if rows is None else rows
-    return {"heat_in_J": float(sum(tser.loss_J[r] for r in rows)),
-            "stored_J": float(sum(tser.heat_stored_J[r] for r in rows)),
-            "rejected_J": float(sum(tser.heat_rejected_J[r] for r in rows)),
-            "to_road_J": float(sum(tser.heat_to_road_J[r] for r in rows))}
+    out = {}
+    for key, x in (("heat_in_J", tser.loss_J), ("stored_J", tser.heat_stored_J),
+                   ("rejected_J", tser.heat_rejected_J), ("to_road_J", tser.heat_to_road_J)):
+        v = x.tolist()
+        out[key] = float(sum(v[r] for r in rows))
+    return out
 
 
 # ---------------------------------------------------------------------------------------
