@@ -437,7 +437,7 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         other = tm.counterfactual(thermal)
         tser, tcf = tm.integrate_modes(t, p_rr, p_oth, v, fz_pick, [thermal, other],
                                        tm.iso_heat_W(tyre), tyre.pressure_exponent,
-                                       full=[True, False])
+                                       full=[True, False], distinct=True)
         scale = tser.scale
         frr_d = frr_d * scale
         loss_d = scale * p_rr

@@ -58,7 +58,6 @@ from __future__ import annotations
 
 import argparse
 import array
-import copy
 import functools
 import math
 from dataclasses import asdict, dataclass, replace
@@ -981,6 +980,7 @@ class _Grid:
         dur *= 2.0
         self.dur = dur
         self.idt = 1.0 / dur
+        self.plans: dict = {}           # cumulative_loss_J's, per set of samples
         self.inv_step = 1.0 / np.diff(self.step_times)
         L = int(self.n_seg[0])
         self.regular = nk >= 2 and bool(np.all(self.n_seg[:-1] == L))
@@ -993,7 +993,14 @@ class _Grid:
             w3[:, 0] = hdt[starts[:-1]]
             self.w_last = w[R:].copy()
             self.w_last[0] = hdt[R]
-            self.dtb3 = self.dt_b[:R].reshape(nk - 1, L)
+            self.dtb3 = d3 = self.dt_b[:R].reshape(nk - 1, L)
+            # where every block's sample times from its start are the same (an evenly
+            # sampled grid: to the times' round-off), interp is the product of the
+            # (value, slope) pairs with one (1, t - t_b) basis: a matrix product, four
+            # times faster than a broadcast over the blocks' short rows
+            tol = 16.0 * np.finfo(float).eps * max(1.0, float(np.max(np.abs(t))))
+            self.lerp = (np.vstack([np.ones(L), d3[0]])
+                         if float(np.max(np.abs(d3 - d3[0]))) <= tol else None)
 
     def sums(self, *xs: np.ndarray) -> np.ndarray:
         """(rows, N) samples, one array or several -> (all their rows, intervals) sums of
@@ -1053,8 +1060,14 @@ class _Grid:
         if self.regular:
             rows, nk, R, L = values.shape[0], self.nk, self.R, self.L
             o3 = out[:, :R].reshape(rows, nk - 1, L)
-            np.multiply(slope[:, :-1, None], self.dtb3, out=o3)
-            o3 += values[:, :nk - 1, None]
+            if self.lerp is not None:
+                a = np.empty((rows, nk - 1, 2))
+                a[:, :, 0] = values[:, :nk - 1]
+                a[:, :, 1] = slope[:, :-1]
+                np.matmul(a, self.lerp, out=o3)
+            else:
+                np.multiply(slope[:, :-1, None], self.dtb3, out=o3)
+                o3 += values[:, :nk - 1, None]
             tail = out[:, R:]
             np.multiply(slope[:, -1:], self.dt_b[R:], out=tail)
             tail += values[:, nk - 1:nk]
@@ -1145,44 +1158,119 @@ def _speed_part(g: _Grid, sp: np.ndarray, prm: ThermalParams) -> _SpeedPart:
     return part
 
 
+class _LoadPart:
+    """What the thermal steps need of the wheels' interval-mean loads on a speed trace
+    (:class:`_SpeedPart`), independent of the losses and the starts: the road's
+    conductance coefficient, the interval-mean G_out, the steps' 2 x 2 maps M and the
+    coefficients that take an interval's heat [J] to the new states, and the energy
+    bookkeeping's coefficients (rejected, to the road)."""
+
+    def __init__(self, g: _Grid, v: _SpeedPart, fz_k: np.ndarray, prm: ThermalParams):
+        self.fz_k = fz_k                          # interval-mean loads (m, n_k): the key
+        m, nk = fz_k.shape
+        g_tc, _, g_tg, g_gw, _ = prm.fixed_conductances()
+        # interval-mean conductances: the trapezoid of their grid values (they enter the
+        # balance linearly, G theta; the means of V^q and sqrt(V) alone, put through the
+        # series formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill).
+        # Only the series combinations G_tread and G_side need the grid: the wheel's and
+        # the road's conductances are linear in V^q and sqrt(V); the load enters through
+        # a(Fz)^(1/2) ~ Fz^(1/6), taken at the interval's mean load (the load changes by a
+        # few per cent within an interval). The road: road_contact_conductance,
+        # 4 w f e* sqrt(a V / 2 pi), with a = a_ref (Fz / Fz_ref)^(1/3)
+        # (contact_half_length_m).
+        road_k = np.maximum(fz_k, 0.0)
+        np.power(road_k, 1.0 / 6.0, out=road_k)
+        road_k *= (4.0 * TREAD_WIDTH_M * prm.tread_net_fraction * prm.effusivity_pair
+                   * math.sqrt(prm.contact_half_length_ref_m / (2.0 * math.pi))
+                   / prm.contact_load_ref_N ** (1.0 / 6.0))            # (m, n_k)
+        # G_tread = G_tc G_surf / (G_tc + G_surf) = G_tc - G_tc^2 / (G_tc + h A_t + G_road)
+        y = g.held_times(road_k, v.vs)
+        y += v.h_at_tc
+        np.divide(g_tc * g_tc, y, out=y)
+        y = g.sums(y)
+        y *= g.idt
+        self.g_out = g_out = np.subtract(v.side_tc_k, y, out=y)    # G_tread + G_side
+        # the steps (step_trapezoidal's system): a11 = kt + G_out/2 + hh,
+        # a22 = kw + G_wa/2 + hh, b11 = kt - G_out/2 - hh = 2 kt - a11, b22 = 2 kw - a22;
+        # with det = a11 a22 - hh^2: M11 = (a22 b11 + hh^2) / det = 2 kt a22 / det - 1,
+        # M22 = 2 kw a11 / det - 1, M12 = 2 kw hh / det, M21 = 2 kt hh / det; an interval's
+        # heat Q [J] adds Q a22 / (det dt) to th_t and Q hh / (det dt) to th_w
+        c_t, c_w = prm.tyre_heat_capacity_J_per_K, prm.wheel_heat_capacity_J_per_K
+        hh = 0.5 * g_tg * g_gw / (g_tg + g_gw)
+        idt = g.idt
+        kt, kw = c_t * idt, c_w * idt
+        a11 = g_out * 0.5
+        a11 += kt + hh
+        a22 = v.g_wa_k * 0.5
+        a22 += kw + hh                            # (1 or m, n_k): the speed's
+        inv = a11 * a22
+        inv -= hh * hh
+        np.divide(1.0, inv, out=inv)
+        maps = np.empty((m, 6, nk))
+        np.multiply(inv, a22, out=maps[:, 4])
+        np.multiply(maps[:, 4], 2.0 * kt, out=maps[:, 0])
+        maps[:, 0] -= 1.0                         # M11
+        maps[:, 4] *= idt                         # heat -> th_t^+
+        inv *= 2.0 * hh                           # 2 hh / det
+        np.multiply(inv, kw, out=maps[:, 1])      # M12
+        np.multiply(inv, kt, out=maps[:, 2])      # M21
+        np.multiply(inv, 0.5 * idt, out=maps[:, 5])   # heat -> th_w^+
+        inv *= a11
+        np.multiply(inv, kw / hh, out=maps[:, 3])
+        maps[:, 3] -= 1.0                         # M22
+        # per wheel: 6 lists over the intervals (M11, M12, M21, M22, and the heat's)
+        self.maps = maps.tolist()
+        # the energy bookkeeping: rejected = sum dt (G_out th_t^m + G_wa th_w^m); to the
+        # road (an estimate with the interval-mean conductances: the surface temperature's
+        # variation within an interval is not resolved) dt G_road G_tread th_t^m / G_surf,
+        # and G_tread / G_surf = G_tc / (G_tc + G_surf)
+        self.out_dur = g_out * g.dur
+        g_road = road_k * v.vs_k
+        r = g_road * (g_tc * g.dur)
+        g_road += v.ta_tc_k
+        r /= g_road
+        self.road_dur = r
+
+
+_LOADS: dict = {}
+
+
+def _load_part(g: _Grid, v: _SpeedPart, fz_k: np.ndarray, prm: ThermalParams) -> _LoadPart:
+    """The :class:`_LoadPart` of the interval-mean loads ``fz_k`` on the speed trace ``v``,
+    kept for the next runs with the same loads (the half-car's loads depend on the cycle and
+    the vehicle only: every run of a sweep's alignments, tyre models and ambients, and every
+    repeated run, shares them). Found by content (of n_k values per wheel)."""
+    key = (id(v), id(prm), fz_k.shape)
+    got = _LOADS.get(key)
+    if got is not None and got.v is v and got.prm is prm and np.array_equal(got.part.fz_k,
+                                                                            fz_k):
+        return got.part
+    part = _LoadPart(g, v, fz_k.copy(), prm)
+    if len(_LOADS) >= _GRIDS_KEPT:
+        _LOADS.pop(next(iter(_LOADS)), None)
+    _LOADS[key] = SimpleNamespace(v=v, prm=prm, part=part)
+    return part
+
+
 def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams) -> _Grid:
     """The grid's part of :func:`integrate_modes`, shared by every start: the thermal
-    intervals, the interval sums of the loss energy and the interval-mean conductances.
-    ``prr``, ``poth``, ``fz`` (m, N) per distinct wheel, ``sp`` (1 or m, N) the speed's
-    magnitude."""
+    intervals, the interval sums of the loss energy, the speed's and the loads' parts
+    (:class:`_SpeedPart`, :class:`_LoadPart`). ``prr``, ``poth``, ``fz`` (m, N) per
+    distinct wheel, ``sp`` (1 or m, N) the speed's magnitude."""
     g0 = _grid_of(t, rate)
-    g = copy.copy(g0)                             # the intervals, then this run's sums
+    g = object.__new__(_Grid)                     # the intervals, then this run's sums
+    g.__dict__.update(g0.__dict__)
     m = prr.shape[0]
     g.prr, g.poth = prr, poth
     e = g.sums(prr, poth, fz)                     # (3 m, n_k), one call
     g.E_rr, g.E_ot, fz_k = e[:m], e[m:2 * m], e[2 * m:]
+    g.E_both = e[:2 * m]
     g.base = g.E_rr.sum(axis=1)
     g.E_ot_sum = g.E_ot.sum(axis=1)
-    v = g.speed = _speed_part(g0, sp, prm)
-    # interval-mean conductances: the trapezoid of their grid values (they enter the balance
-    # linearly, G theta; the means of V^q and sqrt(V) alone, put through the series
-    # formulas, move an FTP-75 loss by 3e-4 at 0.25 Hz: launches from standstill). Only the
-    # series combinations G_tread and G_side need the grid: the wheel's and the road's
-    # conductances are linear in V^q and sqrt(V); the load enters through a(Fz)^(1/2) ~
-    # Fz^(1/6), taken at the interval's mean load (the load changes by a few per cent
-    # within an interval). The road: road_contact_conductance, 4 w f e* sqrt(a V / 2 pi),
-    # with a = a_ref (Fz / Fz_ref)^(1/3) (contact_half_length_m).
-    g_tc = prm.fixed_conductances()[0]
     fz_k *= g.idt
-    np.maximum(fz_k, 0.0, out=fz_k)
-    road_k = np.power(fz_k, 1.0 / 6.0, out=fz_k)
-    road_k *= (4.0 * TREAD_WIDTH_M * prm.tread_net_fraction * prm.effusivity_pair
-               * math.sqrt(prm.contact_half_length_ref_m / (2.0 * math.pi))
-               / prm.contact_load_ref_N ** (1.0 / 6.0))            # (m, n_k)
-    g.road_k = road_k
-    # G_tread = G_tc G_surf / (G_tc + G_surf) = G_tc - G_tc^2 / (G_tc + h A_t + G_road)
-    y = g.held_times(road_k, v.vs)
-    y += v.h_at_tc
-    np.divide(g_tc * g_tc, y, out=y)
-    y = g.sums(y)
-    y *= g.idt
-    g.g_out = np.subtract(v.side_tc_k, y, out=y)  # G_out = G_tread + G_side
-    g.g_wa = v.g_wa_k
+    v = g.speed = _speed_part(g0, sp, prm)
+    g.load = lp = _load_part(g0, v, fz_k, prm)
+    g.g_out, g.g_wa = lp.g_out, v.g_wa_k
     return g
 
 
@@ -1195,44 +1283,15 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
 
     One step is the 2 x 2 linear map of :func:`step_trapezoidal` plus the heat, which the
     multiplier scales: theta^+ = M theta + (s E_rr + E_ot) / dt (C/dt + G/2)^-1 e_1. M and
-    the heat's coefficients depend on the interval only, so they are computed for all
-    intervals at once, and the loop, the only part that cannot be vectorised (each
-    multiplier depends on the last state), does about 25 float operations a step and keeps the
-    states.
+    the heat's coefficients depend on the interval and the loads only (:class:`_LoadPart`,
+    kept as lists), and the loop, the only part that cannot be vectorised (each multiplier
+    depends on the last state), does about 20 float operations a step and keeps the states.
     """
     st0 = states[0]
     m, nk = g.E_rr.shape
-    hh = 0.5 * st0._fixed[2]
-    idt = g.idt
-    kt, kw = st0.c_t * idt, st0.c_w * idt
-    # step_trapezoidal's system: a11 = kt + G_out/2 + hh, a22 = kw + G_wa/2 + hh, and
-    # b11 = kt - G_out/2 - hh = 2 kt - a11, b22 = 2 kw - a22, so with det = a11 a22 - hh^2:
-    # M11 = (a22 b11 + hh^2) / det = 2 kt a22 / det - 1, M22 = 2 kw a11 / det - 1,
-    # M12 = 2 kw hh / det, M21 = 2 kt hh / det; the heat's: a22 / (det dt), hh / (det dt)
-    a11 = g.g_out * 0.5
-    a11 += kt + hh
-    a22 = g.g_wa * 0.5
-    a22 += kw + hh                                # (1 or m, n_k): the speed's
-    inv = a11 * a22
-    inv -= hh * hh
-    np.divide(1.0, inv, out=inv)
-    coef = np.empty((m, 8, nk))
-    t22 = inv * a22
-    np.multiply(t22, 2.0 * kt, out=coef[:, 0])
-    coef[:, 0] -= 1.0                            # M11
-    inv *= 2.0 * hh                              # 2 hh / det
-    np.multiply(inv, kw, out=coef[:, 1])         # M12
-    np.multiply(inv, kt, out=coef[:, 2])         # M21
-    inv *= a11
-    np.multiply(inv, kw / hh, out=coef[:, 3])
-    coef[:, 3] -= 1.0                            # M22
-    t22 *= idt                                   # heat -> th_t^+
-    np.multiply(t22, g.E_rr, out=coef[:, 4])
-    np.multiply(t22, g.E_ot, out=coef[:, 5])
-    np.multiply(coef[:, 2], 0.5 / st0.c_t, out=t22)   # heat -> th_w^+: M21 / (2 kt dt)
-    np.multiply(t22, g.E_rr, out=coef[:, 6])
-    np.multiply(t22, g.E_ot, out=coef[:, 7])
-    coef = coef.tolist()                         # per wheel: 8 lists over the intervals
+    lp = g.load
+    maps = lp.maps
+    energy = g.E_both.tolist()                   # E_rr, then E_ot, per wheel
     exp = math.exp
     lt, lw = array.array("d"), array.array("d")
     app_t, app_w = lt.append, lw.append
@@ -1258,16 +1317,17 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
             app_t(th_t)
             app_w(th_w)
             app_w(th_w)
-            for a, b, c, d, e, f, u, v in zip(*coef[i]):
+            for a, b, c, d, e, f, q_rr, q_ot in zip(*maps[i], energy[i], energy[m + i]):
                 # the multiplier at the step's midpoint, extrapolated (WheelThermal._midpoint)
                 mt = 1.5 * th_t - 0.5 * pt
                 x = x0 + xt * mt + xw * (1.5 * th_w - 0.5 * pw)
                 sc = lead * exp(na * mt)
                 if x > 0.0:
                     sc *= x ** beta_p
+                q = sc * q_rr + q_ot                # the interval's heat [J]
                 pt, pw = th_t, th_w
-                th_t = a * pt + b * pw + e * sc + f
-                th_w = c * pt + d * pw + u * sc + v
+                th_t = a * pt + b * pw + e * q
+                th_w = c * pt + d * pw + f * q
                 app_t(th_t)
                 app_w(th_w)
     n_mode = len(states)
@@ -1313,27 +1373,39 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
                    r_t=st.r_t, r_w=st.r_w, p_g0=consts[mo][5], p_slope=st._p_abs_per_K)
         if full[mo]:
             # energy bookkeeping of the steps (vectorised; the loop above is the steps):
-            # rejected = sum dt (G_out th_t^m + G_wa th_w^m), th^m = (th_k + th_k+1) / 2
-            v = g.speed
-            g_tc = st.params.fixed_conductances()[0]
+            # rejected and to the road (_LoadPart), th^m = (th_k + th_k+1) / 2
             s_t = tt[:, 1:] + tt[:, :-1]
             s_w = tw[:, 1:] + tw[:, :-1]
-            s_w *= v.wa_dur_k
-            res["rejected"] = 0.5 * (np.einsum("mk,mk->m", s_t, g.g_out * g.dur)
-                                     + s_w.sum(axis=1))
-            # road share with the interval-mean conductances (an estimate: the surface
-            # temperature's variation within an interval is not resolved): the tread
-            # surface's excess G_tread th_t^m / G_surf, and G_tread / G_surf = G_tc / (G_tc
-            # + G_surf)
-            g_road = g.road_k * v.vs_k
-            r = g_road * (g_tc * g.dur)
-            g_road += v.ta_tc_k
-            r /= g_road
-            res["to_road"] = 0.5 * np.einsum("mk,mk->m", s_t, r)
+            s_w *= g.speed.wa_dur_k
+            res["rejected"] = 0.5 * (np.einsum("mk,mk->m", s_t, lp.out_dur) + s_w.sum(axis=1))
+            res["to_road"] = 0.5 * np.einsum("mk,mk->m", s_t, lp.road_dur)
             res["stored"] = st.c_t * (tt[:, -1] - tt[:, 0]) + st.c_w * (tw[:, -1] - tw[:, 0])
         out.append(res)
     return out
 
+
+
+def _cumulative_plan(g: _Grid, idx: np.ndarray):
+    """What :func:`cumulative_loss_J` needs of the samples ``idx`` on the grid ``g`` (kept
+    with the grid: a cycle's phase bounds are the same every run): each sample's whole
+    intervals before it, and for the samples inside an interval, the nodes and trapezoid
+    weights of the interval's segments before them (padded with zero weights)."""
+    n = g.t.size
+    q = np.searchsorted(g.starts, idx, side="right") - 1
+    q_end = np.where(idx == n - 1, g.nk, q)
+    part = [(j, i, int(g.starts[k]), int(k)) for j, (i, k) in enumerate(zip(idx.tolist(),
+                                                                          q.tolist()))
+            if g.starts[k] < i < n - 1]
+    width = max([i - a + 1 for _, i, a, _ in part], default=1)
+    nodes = np.zeros((len(part), width), dtype=np.int64)
+    wts = np.zeros((len(part), width))
+    for r, (_, i, a, _) in enumerate(part):
+        # sum_{j=a}^{i-1} (x_j + x_j+1) dt_j / 2 as node weights
+        nodes[r, :i - a + 1] = np.arange(a, i + 1)
+        wts[r, :i - a] += g.hdt[a:i]
+        wts[r, 1:i - a + 1] += g.hdt[a:i]
+    return (q_end, np.array([p[0] for p in part], dtype=np.int64),
+            np.array([p[3] for p in part], dtype=np.int64), nodes, wts)
 
 
 def cumulative_loss_J(index, series: dict, weights=None) -> dict:
@@ -1346,33 +1418,39 @@ def cumulative_loss_J(index, series: dict, weights=None) -> dict:
     Returns ``{name: array}``."""
     first = next(iter(series.values()))[0]
     g = first._grid
-    n = g.t.size
+    n, nk = g.t.size, g.nk
     m = first._tt.shape[0]
-    if weights is None and g.identity:
-        w = np.ones(m)
+    if g.identity:
+        w = np.ones(m) if weights is None else np.asarray(weights, float)
     else:
         w = np.bincount(g.rows, None if weights is None else np.asarray(weights, float),
                         minlength=m).astype(float)
-    idx = np.minimum(np.atleast_1d(np.asarray(index, dtype=np.int64)), n - 1)
-    q = np.searchsorted(g.starts, idx, side="right") - 1
-    q_end = np.where(idx == n - 1, g.nk, q)
+    idx = np.minimum(np.asarray(index, dtype=np.int64).reshape(-1), n - 1)
+    key = idx.tobytes()
+    plan = g.plans.get(key)
+    if plan is None:
+        if len(g.plans) >= 16:
+            g.plans.clear()
+        plan = g.plans[key] = _cumulative_plan(g, idx)
+    q_end, pj, pq, nodes, wts = plan
     # every series at once: the wheels' weighted interval energies (its multipliers, or
     # none for the unscaled), their running sums from the start, at the intervals' starts
     names = list(series)
-    s3 = np.stack([ser._s_k if scaled else np.ones_like(ser._s_k)
-                   for ser, scaled in series.values()])
+    s3 = np.empty((len(names), m, nk))
+    for r, (ser, scaled) in enumerate(series.values()):
+        s3[r] = ser._s_k if scaled else 1.0
     e = np.einsum("smk,mk->sk", s3, g.E_rr * w[:, None])
     e += w @ g.E_ot
-    whole = np.zeros((len(names), g.nk + 1))
+    whole = np.zeros((len(names), nk + 1))
     np.cumsum(e, axis=1, out=whole[:, 1:])
     got = whole[:, q_end]
-    # the part of an interval before a sample inside it (its segments a .. i-1), per
-    # wheel, with that interval's multiplier
-    for j, (i, a, k) in enumerate(zip(idx.tolist(), g.starts[q].tolist(), q.tolist())):
-        if a < i < n - 1:
-            p_rr = (g.prr[:, a:i] + g.prr[:, a + 1:i + 1]) @ g.hdt[a:i]
-            p_ot = (g.poth[:, a:i] + g.poth[:, a + 1:i + 1]) @ g.hdt[a:i]
-            got[:, j] += s3[:, :, k] @ (p_rr * w) + w @ p_ot
+    if pj.size:
+        # the part of an interval before a sample inside it, with that interval's
+        # multiplier
+        p_rr = np.einsum("mpl,pl->mp", g.prr[:, nodes], wts)
+        p_rr *= w[:, None]
+        got[:, pj] += (np.einsum("smp,mp->sp", s3[:, :, pq], p_rr)
+                       + w @ np.einsum("mpl,pl->mp", g.poth[:, nodes], wts))
     return dict(zip(names, got))
 
 _STARTS: dict = {}
@@ -1403,7 +1481,8 @@ def integrate(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions: Therm
 
 def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_list,
                     iso_heat_W: float, pressure_exponent: float,
-                    params: ThermalParams | None = None, full=None) -> list[ThermalSeries]:
+                    params: ThermalParams | None = None, full=None,
+                    distinct: bool = False) -> list[ThermalSeries]:
     """The thermal model over a recorded grid, with its feedback on the loss.
 
     Parameters
@@ -1416,7 +1495,9 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
     iso_heat_W, pressure_exponent : as for :class:`WheelThermal`;
     full : per conditions, whether the whole :class:`ThermalSeries` is wanted (default all);
         False gives only the loss, its split and the segments' multipliers (a
-        counterfactual).
+        counterfactual);
+    distinct : the caller's word that no two rows have the same inputs (the half-car's
+        distinct wheels: the search for repeated rows is skipped).
 
     The grid's segments are grouped into thermal intervals of 1/rate_hz. On an interval the
     multiplier is held (the midpoint value of :class:`WheelThermal`), the interval's loss
@@ -1434,21 +1515,23 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
     prr_all = np.asarray(p_rolling_W, float).reshape(n_all, -1)
     shape = prr_all.shape
     poth_all = np.broadcast_to(np.asarray(p_other_W, float), shape)
-    v_all = np.broadcast_to(np.asarray(speed_mps, float), shape)
     fz_all = np.broadcast_to(np.asarray(fz_N, float), shape)
-    # the distinct wheels (an axle's two wheels driving straight share their inputs)
-    rows: list[int] = []
-    pick: list[int] = []
-    head = slice(0, 64)                 # most distinct rows differ there: a quick reject
-    for i in range(n_all):
-        for j, q in enumerate(pick):
-            if all(np.array_equal(x[i, head], x[q, head]) for x in (prr_all, fz_all)) and all(
-                    np.array_equal(x[i], x[q]) for x in (prr_all, poth_all, v_all, fz_all)):
-                rows.append(j)
-                break
-        else:
-            rows.append(len(pick))
-            pick.append(i)
+    if distinct:
+        rows = pick = list(range(n_all))
+    else:
+        # the distinct wheels (an axle's two wheels driving straight share their inputs)
+        v_all = np.broadcast_to(np.asarray(speed_mps, float), shape)
+        rows, pick = [], []
+        head = slice(0, 64)             # most distinct rows differ there: a quick reject
+        for i in range(n_all):
+            for j, q in enumerate(pick):
+                if all(np.array_equal(x[i, head], x[q, head]) for x in (prr_all, fz_all)) and all(
+                        np.array_equal(x[i], x[q]) for x in (prr_all, poth_all, v_all, fz_all)):
+                    rows.append(j)
+                    break
+            else:
+                rows.append(len(pick))
+                pick.append(i)
     everyone = pick == list(range(n_all))
     prr, poth, fz = ((x if everyone else x[pick]) for x in (prr_all, poth_all, fz_all))
     sp = np.abs(np.asarray(speed_mps, float))
