@@ -419,7 +419,7 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         from mjroll.errors import SimulationError
         raise SimulationError("the tyre model returned a non-finite value", time_s=float(t[bad]))
     thermal = options.get("thermal")
-    tser = model_thermal = None
+    tser = model_thermal = wheels_done = None
     if thermal is not None and thermal.enabled:
         # tyre temperature and pressure (mjroll.tyre.thermal): the rolling part of the loss,
         # F_rr V_x, scaled by the per-wheel multiplier, on the distinct wheels only
@@ -439,9 +439,20 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
                                        tm.iso_heat_W(tyre), tyre.pressure_exponent,
                                        full=[True, False], distinct=True)
         scale = tser.scale
-        frr_d = frr_d * scale
-        loss_d = scale * p_rr
-        loss_d += p_oth                 # the loss with the rolling part scaled
+        rep = len(back) // m
+        if back == [j for j in range(m) for _ in range(rep)]:
+            # each distinct row stands for ``rep`` wheels in a row (an axle's pair): the
+            # wheels' rows written at once, without the distinct rows in between
+            frr4 = np.empty((m, rep, n))
+            np.multiply(frr_d[:, None], scale[:, None], out=frr4)
+            loss4 = np.empty((m, rep, n))
+            np.multiply(scale[:, None], p_rr[:, None], out=loss4)
+            loss4 += p_oth[:, None]     # the loss with the rolling part scaled
+            wheels_done = (frr4.reshape(m * rep, n), loss4.reshape(m * rep, n))
+        else:
+            frr_d = frr_d * scale
+            loss_d = scale * p_rr
+            loss_d += p_oth
         # the loss from the start to a grid sample, summed over the four wheels, per mode
         count = [back.count(j) for j in range(m)]
         series = {thermal.mode: (tser, True), other.mode: (tcf, True), "off": (tser, False)}
@@ -456,9 +467,11 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
             "extra_by_cause_J": {thermal.mode: by_cause(tser), other.mode: by_cause(tcf)},
             "state": tm.state_summary(tser, back), "time_s": t}
         thermal_wall = time.perf_counter() - t_th
-    frr = frr_d[back]
+    if wheels_done is not None:
+        frr, loss = wheels_done
+    else:
+        frr, loss = frr_d[back], loss_d[back]
     fy = np.broadcast_to(res.lateral_force_N, (m, n))[back]
-    loss = loss_d[back]
 
     cols: dict[str, np.ndarray] = {
         "time_s": t, "speed_target_mps": v, "speed_mps": v, "accel_mps2": accel,

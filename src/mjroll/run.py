@@ -443,10 +443,6 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
     multiplier: the speed follows the trace). A counterfactual is the run's loss plus the
     difference of the two series integrals, so the run's own number is never re-estimated.
     """
-    from dataclasses import replace
-
-    from mjroll.tyre import thermal as tm
-
     t = (precomputed["time_s"] if precomputed is not None and "time_s" in precomputed
          else ts["time_s"].to_numpy(dtype=float))
     if t.size < 2:
@@ -457,6 +453,10 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         cum = precomputed["cumulative_J"]
         split = dict(precomputed["extra_by_cause_J"])
     else:
+        from dataclasses import replace
+
+        from mjroll.tyre import thermal as tm
+
         dt = np.diff(t)
         v = ts["speed_mps"].to_numpy(dtype=float)
         n = t.size

@@ -1293,8 +1293,8 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     maps = lp.maps
     energy = g.E_both.tolist()                   # E_rr, then E_ot, per wheel
     exp = math.exp
-    lt, lw = array.array("d"), array.array("d")
-    app_t, app_w = lt.append, lw.append
+    lt, lw, ls = array.array("d"), array.array("d"), array.array("d")
+    app_t, app_w, app_s = lt.append, lw.append, ls.append
     consts = []
     for st in states:
         prm = st.params
@@ -1324,6 +1324,7 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
                 sc = lead * exp(na * mt)
                 if x > 0.0:
                     sc *= x ** beta_p
+                app_s(sc)
                 q = sc * q_rr + q_ot                # the interval's heat [J]
                 pt, pw = th_t, th_w
                 th_t = a * pt + b * pw + e * q
@@ -1334,27 +1335,16 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     # tread, wheel; per start and wheel the states th_-1 (= th_0), th_0 .. th_nk
     X = np.frombuffer(lt + lw).reshape(2, n_mode, m, nk + 2)
     TT, TW = X[0, :, :, 1:], X[1, :, :, 1:]
-    # what the steps give, every start at once (n_mode, m, n_k): the multipliers again
-    # (vectorised: the same formulas on the same states; np.exp and np.power may differ
-    # from the loop's by an ulp), the temperature factor's logarithm, the heat the steps
-    # took in, the split of the extra loss (s - 1) P_rr by cause: ln s = ln f_T + ln f_p,
-    # each cause its share of the logarithm (exact, additive)
-    c = np.array(consts).T[:, :, None, None]                  # (6, n_mode, 1, 1)
-    a_s = st0.params.rr_sensitivity_per_K
-    mid = X[..., 1:-1] * 1.5                                  # the steps' midpoints
-    mid -= 0.5 * X[..., :-2]
-    mid_t, mid_w = mid[0], mid[1]
-    LN_FT = mid_t * -a_s
-    LN_FT += c[0]
-    x = mid_t * c[2]
-    x += mid_w * c[3]
-    x += c[1]
-    if x.min() > 0.0:
-        S = np.exp(LN_FT)
-        S *= np.power(x, c[4])
-    else:
-        with np.errstate(invalid="ignore", divide="ignore"):
-            S = np.exp(LN_FT) * np.where(x > 0.0, np.power(x, c[4]), 1.0)
+    # what the steps give, every start at once (n_mode, m, n_k): the multipliers (the
+    # loop's), the temperature factor's logarithm, the heat the steps took in, the split
+    # of the extra loss (s - 1) P_rr by cause: ln s = ln f_T + ln f_p, each cause its
+    # share of the logarithm (exact, additive)
+    S = np.frombuffer(ls).reshape(n_mode, m, nk)
+    ln_lead = np.array([cs[0] for cs in consts])[:, None, None]
+    LN_FT = X[0, :, :, 1:-1] * -1.5               # ln f_T = ln_lead - a th_t^mid
+    LN_FT += 0.5 * X[0, :, :, :-2]
+    LN_FT *= st0.params.rr_sensitivity_per_K
+    LN_FT += ln_lead
     ln_s = np.log(S)
     share_t = np.full(S.shape, 0.5)
     np.divide(LN_FT, ln_s, out=share_t, where=np.abs(ln_s) > 1e-15)
