@@ -196,3 +196,43 @@ def test_multibody_samples_give_the_state_accessors():
         for j, name in enumerate((f"tread_temp_{c}_degC", f"gas_temp_{c}_degC",
                                   f"inflation_pressure_{c}_kPa", f"rr_scale_{c}")):
             np.testing.assert_array_equal(cols[name], exp[:, i, j], err_msg=name)
+
+
+def test_kept_parts_are_reused_only_for_the_same_inputs():
+    """The grid's, the speed's and the loads' parts kept between runs (_grid_of,
+    _speed_part, _load_part): reused for the same inputs (found by content or by the
+    trace the grid comes from), never for other loads or another grid of the same size;
+    and a regular grid whose blocks' sample times differ (the broadcast interpolation,
+    not the matrix product) gives the former numbers too."""
+    rng = np.random.default_rng(7)
+    n = 2401                                      # 240 s at 10 Hz: 60 intervals of 40
+    t = np.arange(n) * 0.1
+    v = 12.0 * (1.0 - np.cos(t / 30.0)) + 0.5
+    fz = np.stack([5200.0 + 200.0 * np.sin(t / 9.0), 4300.0 + 150.0 * np.cos(t / 7.0)])
+    p_rr = 0.009 * fz * v
+    p_oth = 0.001 * fz * v
+    cond = [tm.ThermalConditions(ambient_c=10.0)]
+    trace = (np.array([0.0, 240.0]), np.array([1.0, 2.0]), np.array([10.0]))
+    a = tm.integrate_modes(t, p_rr, p_oth, v, fz, cond, 2000.0, -0.4, trace=trace)[0]
+    b = tm.integrate_modes(t, p_rr, p_oth, v, fz, cond, 2000.0, -0.4, trace=trace)[0]
+    assert a._grid.load is b._grid.load and a._grid.speed is b._grid.speed
+    assert a._grid.lerp is not None                # evenly sampled: the matrix product
+    _compare(b, ref.integrate(t, p_rr, p_oth, v, fz, cond[0], 2000.0, -0.4), 2)
+    # other loads on the same trace: a new loads' part, the former numbers
+    fz2 = fz * 1.1
+    c = tm.integrate_modes(t, p_rr, p_oth, v, fz2, cond, 2000.0, -0.4, trace=trace)[0]
+    assert c._grid.load is not a._grid.load and c._grid.speed is a._grid.speed
+    _compare(c, ref.integrate(t, p_rr, p_oth, v, fz2, cond[0], 2000.0, -0.4), 2)
+    # without a trace key: found by content
+    e = tm.integrate_modes(t, p_rr, p_oth, v, fz, cond, 2000.0, -0.4)[0]
+    assert e._grid.t is a._grid.t and e._grid.load is a._grid.load
+    # the same size, ends and trace key's size but other times inside the blocks (not at
+    # their starts: still 40 segments an interval), another trace key: a new grid
+    t2 = t.copy()
+    inside = np.arange(n) % 40 != 0
+    inside[-1] = False
+    t2[inside] += rng.uniform(-0.02, 0.02, int(inside.sum()))
+    trace2 = (np.array([0.0, 240.0]), np.array([1.0, 2.5]), np.array([10.0]))
+    d = tm.integrate_modes(t2, p_rr, p_oth, v, fz, cond, 2000.0, -0.4, trace=trace2)[0]
+    assert d._grid is not a._grid and d._grid.regular and d._grid.lerp is None
+    _compare(d, ref.integrate(t2, p_rr, p_oth, v, fz, cond[0], 2000.0, -0.4), 2)

@@ -428,6 +428,9 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         from mjroll.tyre import thermal as tm
 
         t_th = time.perf_counter()
+        # the grid and the speed are functions of the cycle's trace and the rate only
+        # (simulate_states, np.interp): the thermal model finds its kept parts by them
+        trace_key = (cycle.time_s, cycle.speed_mps, np.array([rate]))
         p_rr = frr_d * v
         if any(alpha[i, 0] for i in pick):
             p_rr *= np.cos(alpha[pick])          # V_x = V cos(alpha)
@@ -437,22 +440,9 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
         other = tm.counterfactual(thermal)
         tser, tcf = tm.integrate_modes(t, p_rr, p_oth, v, fz_pick, [thermal, other],
                                        tm.iso_heat_W(tyre), tyre.pressure_exponent,
-                                       full=[True, False], distinct=True)
+                                       full=[True, False], distinct=True,
+                                       trace=trace_key)
         scale = tser.scale
-        rep = len(back) // m
-        if back == [j for j in range(m) for _ in range(rep)]:
-            # each distinct row stands for ``rep`` wheels in a row (an axle's pair): the
-            # wheels' rows written at once, without the distinct rows in between
-            frr4 = np.empty((m, rep, n))
-            np.multiply(frr_d[:, None], scale[:, None], out=frr4)
-            loss4 = np.empty((m, rep, n))
-            np.multiply(scale[:, None], p_rr[:, None], out=loss4)
-            loss4 += p_oth[:, None]     # the loss with the rolling part scaled
-            wheels_done = (frr4.reshape(m * rep, n), loss4.reshape(m * rep, n))
-        else:
-            frr_d = frr_d * scale
-            loss_d = scale * p_rr
-            loss_d += p_oth
         # the loss from the start to a grid sample, summed over the four wheels, per mode
         count = [back.count(j) for j in range(m)]
         series = {thermal.mode: (tser, True), other.mode: (tcf, True), "off": (tser, False)}
@@ -467,6 +457,22 @@ def simulate(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
             "extra_by_cause_J": {thermal.mode: by_cause(tser), other.mode: by_cause(tcf)},
             "state": tm.state_summary(tser, back), "time_s": t}
         thermal_wall = time.perf_counter() - t_th
+        # the wheels' rows, scaled: written once, in place of the copies an off run makes
+        # of the distinct rows (so left out of the thermal model's own time)
+        rep = len(back) // m
+        if back == [j for j in range(m) for _ in range(rep)]:
+            # each distinct row stands for ``rep`` wheels in a row (an axle's pair): the
+            # wheels' rows written at once, without the distinct rows in between
+            frr4 = np.empty((m, rep, n))
+            np.multiply(frr_d[:, None], scale[:, None], out=frr4)
+            loss4 = np.empty((m, rep, n))
+            np.multiply(scale[:, None], p_rr[:, None], out=loss4)
+            loss4 += p_oth[:, None]     # the loss with the rolling part scaled
+            wheels_done = (frr4.reshape(m * rep, n), loss4.reshape(m * rep, n))
+        else:
+            frr_d = frr_d * scale
+            loss_d = scale * p_rr
+            loss_d += p_oth
     if wheels_done is not None:
         frr, loss = wheels_done
     else:

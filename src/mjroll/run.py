@@ -344,15 +344,26 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
     if missing:
         raise RuntimeError(f"model {model!r} left out time-series columns: {', '.join(missing)}")
     t = ts["time_s"].to_numpy()
-    model_flags = {c[len("infeasible_"):]: ts.pop(c).to_numpy(dtype=bool)
-                   for c in list(ts.columns) if c.startswith("infeasible_")}
+    flag_cols = [c for c in ts.columns if c.startswith("infeasible_")]
+    model_flags = {c[len("infeasible_"):]: ts[c].to_numpy(dtype=bool) for c in flag_cols}
     flags, by_cause = feasibility.combine_flags(t.size, feas.flags_at(t), model_flags)
-    ts["infeasible"] = flags
-
+    added = {"infeasible": flags}
     for c in CORNERS:
         frr, loss = series[c]
-        ts[f"rolling_resistance_conv_{c}_N"] = np.interp(t, t_ref, frr)
-        ts[f"loss_power_conv_{c}_W"] = np.interp(t, t_ref, loss)
+        added[f"rolling_resistance_conv_{c}_N"] = np.interp(t, t_ref, frr)
+        added[f"loss_power_conv_{c}_W"] = np.interp(t, t_ref, loss)
+    # the model's flags out and these columns in, each as one operation on the frame
+    # (pandas deletes and inserts a column in a time that grows with the frame's columns:
+    # one by one they cost about 2 ms of a 30 ms half-car run)
+    import pandas as pd
+
+    if any(k in ts.columns for k in added):
+        ts = ts.drop(columns=flag_cols)
+        for k, x in added.items():
+            ts[k] = x
+    else:
+        ts = pd.concat([ts.drop(columns=flag_cols) if flag_cols else ts,
+                        pd.DataFrame(added, index=ts.index, copy=False)], axis=1)
 
     by_wheel = res.rolling_loss_by_wheel_J
     if by_wheel is None:

@@ -1082,15 +1082,23 @@ _GRIDS: dict = {}
 _GRIDS_KEPT = 8
 
 
-def _grid_of(t: np.ndarray, rate: float) -> _Grid:
+def _same_trace(a, b) -> bool:
+    """Two ``trace`` keys (see :func:`integrate_modes`) are equal (None: unknown)."""
+    return (a is not None and b is not None and len(a) == len(b)
+            and all(np.array_equal(x, y) for x, y in zip(a, b)))
+
+
+def _grid_of(t: np.ndarray, rate: float, trace=None) -> _Grid:
     """The :class:`_Grid` of the grid ``t`` at ``rate``, kept for the next runs on the same
     grid (a sweep's, the half-car runs of one cycle): its intervals depend on nothing else.
-    Found by the grid's content (an equality test costs a tenth of building it)."""
+    Found by the grid's content (an equality test costs a tenth of building it), or by the
+    trace the grid was made from (``trace``: smaller)."""
     key = (t.size, float(t[0]), float(t[-1]), float(rate))
     got = _GRIDS.get(key)
-    if got is not None and np.array_equal(got.t, t):
+    if got is not None and (_same_trace(got.trace, trace) or np.array_equal(got.t, t)):
         return got
     got = _Grid(t.copy(), rate)
+    got.trace = None if trace is None else tuple(np.array(x, copy=True) for x in trace)
     if len(_GRIDS) >= _GRIDS_KEPT:
         _GRIDS.pop(next(iter(_GRIDS)), None)
     _GRIDS[key] = got
@@ -1142,19 +1150,21 @@ class _SpeedPart:
 _SPEEDS: dict = {}
 
 
-def _speed_part(g: _Grid, sp: np.ndarray, prm: ThermalParams) -> _SpeedPart:
+def _speed_part(g: _Grid, sp: np.ndarray, prm: ThermalParams, trace=None) -> _SpeedPart:
     """The :class:`_SpeedPart` of ``sp`` on ``g``, kept for the next runs on the same trace
     (the half-car follows its cycle's speed trace exactly: every run of a cycle, a sweep's
     alignments and vehicles, shares it). Found by content, as :func:`_grid_of`."""
     key = (id(g), id(prm), sp.shape)
     got = _SPEEDS.get(key)
-    if got is not None and got.grid is g and got.prm is prm and np.array_equal(got.part.sp, sp):
+    if (got is not None and got.grid is g and got.prm is prm
+            and (_same_trace(got.trace, trace) or np.array_equal(got.part.sp, sp))):
         return got.part
     part = _SpeedPart(g, sp.copy(), prm)
     if len(_SPEEDS) >= _GRIDS_KEPT:
         _SPEEDS.pop(next(iter(_SPEEDS)), None)
     # the grid and the parameters are kept alive with the entry, so their ids stay theirs
-    _SPEEDS[key] = SimpleNamespace(grid=g, prm=prm, part=part)
+    _SPEEDS[key] = SimpleNamespace(grid=g, prm=prm, part=part, trace=None if trace is None
+                                   else tuple(np.array(x, copy=True) for x in trace))
     return part
 
 
@@ -1240,7 +1250,7 @@ def _load_part(g: _Grid, v: _SpeedPart, fz_k: np.ndarray, prm: ThermalParams) ->
     kept for the next runs with the same loads (the half-car's loads depend on the cycle and
     the vehicle only: every run of a sweep's alignments, tyre models and ambients, and every
     repeated run, shares them). Found by content (of n_k values per wheel)."""
-    key = (id(v), id(prm), fz_k.shape)
+    key = (id(v), id(prm), fz_k.shape, float(fz_k[0, 0]), float(fz_k[-1, -1]))
     got = _LOADS.get(key)
     if got is not None and got.v is v and got.prm is prm and np.array_equal(got.part.fz_k,
                                                                             fz_k):
@@ -1252,12 +1262,12 @@ def _load_part(g: _Grid, v: _SpeedPart, fz_k: np.ndarray, prm: ThermalParams) ->
     return part
 
 
-def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams) -> _Grid:
+def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams, trace=None) -> _Grid:
     """The grid's part of :func:`integrate_modes`, shared by every start: the thermal
     intervals, the interval sums of the loss energy, the speed's and the loads' parts
     (:class:`_SpeedPart`, :class:`_LoadPart`). ``prr``, ``poth``, ``fz`` (m, N) per
     distinct wheel, ``sp`` (1 or m, N) the speed's magnitude."""
-    g0 = _grid_of(t, rate)
+    g0 = _grid_of(t, rate, trace)
     g = object.__new__(_Grid)                     # the intervals, then this run's sums
     g.__dict__.update(g0.__dict__)
     m = prr.shape[0]
@@ -1268,7 +1278,7 @@ def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams) -> _Grid:
     g.base = g.E_rr.sum(axis=1)
     g.E_ot_sum = g.E_ot.sum(axis=1)
     fz_k *= g.idt
-    v = g.speed = _speed_part(g0, sp, prm)
+    v = g.speed = _speed_part(g0, sp, prm, trace)
     g.load = lp = _load_part(g0, v, fz_k, prm)
     g.g_out, g.g_wa = lp.g_out, v.g_wa_k
     return g
@@ -1472,7 +1482,7 @@ def integrate(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions: Therm
 def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_list,
                     iso_heat_W: float, pressure_exponent: float,
                     params: ThermalParams | None = None, full=None,
-                    distinct: bool = False) -> list[ThermalSeries]:
+                    distinct: bool = False, trace=None) -> list[ThermalSeries]:
     """The thermal model over a recorded grid, with its feedback on the loss.
 
     Parameters
@@ -1487,7 +1497,11 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
         False gives only the loss, its split and the segments' multipliers (a
         counterfactual);
     distinct : the caller's word that no two rows have the same inputs (the half-car's
-        distinct wheels: the search for repeated rows is skipped).
+        distinct wheels: the search for repeated rows is skipped);
+    trace : optional, a tuple of arrays and numbers of which ``time_s`` and ``speed_mps``
+        are functions (the half-car's: the cycle's trace and the output rate): the grid's
+        and the speed's parts kept from an earlier run are found by it instead of by the
+        grid's content.
 
     The grid's segments are grouped into thermal intervals of 1/rate_hz. On an interval the
     multiplier is held (the midpoint value of :class:`WheelThermal`), the interval's loss
@@ -1527,7 +1541,7 @@ def integrate_modes(time_s, p_rolling_W, p_other_W, speed_mps, fz_N, conditions_
     sp = np.abs(np.asarray(speed_mps, float))
     sp = sp.reshape(1, -1) if sp.ndim == 1 else sp.reshape(n_all, -1)[pick]
     prm = params or DEFAULT_PARAMS
-    g = _grid_sums(t, rate, prr, poth, sp, fz, prm)
+    g = _grid_sums(t, rate, prr, poth, sp, fz, prm, trace)
     g.rows, g.identity = rows, rows == list(range(n_all))
     states = [_start_state(c, float(iso_heat_W), float(pressure_exponent), prm)
               for c in conditions_list]
