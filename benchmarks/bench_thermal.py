@@ -1,7 +1,7 @@
 """What the tyre thermal model (mjroll.tyre.thermal) adds to a run: half-car and multibody.
 
     .venv/bin/python benchmarks/bench_thermal.py [--cycles nedc ftp75] [--repeat 21]
-        [--multibody] [--mb-cycle nedc] [--mb-repeat 3]
+        [--multibody] [--mb-cycle nedc] [--mb-repeat 3] [--fresh-loads] [--first N]
 
 Goal (issue 14): a run with the thermal model (a cold start, the default) takes at most
 5 % more time than the same run with ``thermal="off"``.
@@ -19,6 +19,9 @@ is printed as a share of the off run.
 
 ``--first``: also the first half-car run of a fresh process per mode (imports, tables and
 caches included: what a single ``mjroll run`` pays), one subprocess per mode and repeat.
+``--fresh-loads``: forget the loads' part the thermal model keeps between runs
+(``thermal._LOADS``: what a sweep over vehicles, whose loads differ run to run, pays)
+before each cold run.
 """
 
 from __future__ import annotations
@@ -38,7 +41,7 @@ def cpu(fn):
     return time.process_time() - t0, out
 
 
-def pairs(run, repeat: int):
+def pairs(run, repeat: int, before_cold=None):
     """(off CPU times, cold CPU times, thermal code's own times, last cold summary)."""
     run("off")
     run("cold")
@@ -46,6 +49,8 @@ def pairs(run, repeat: int):
     s = None
     for _ in range(repeat):
         t_off, _ = cpu(lambda: run("off"))
+        if before_cold is not None:
+            before_cold()
         t_cold, r = cpu(lambda: run("cold"))
         off.append(t_off)
         cold.append(t_cold)
@@ -123,6 +128,8 @@ def main() -> None:
     ap.add_argument("--mb-repeat", type=int, default=3)
     ap.add_argument("--first", type=int, default=0, metavar="N",
                     help="also N fresh-process first runs per mode (half-car, first cycle)")
+    ap.add_argument("--fresh-loads", action="store_true",
+                    help="forget the thermal model's kept loads' part before each cold run")
     ap.add_argument("--json", action="store_true", help="also print the ratios as JSON")
     args = ap.parse_args()
 
@@ -131,8 +138,14 @@ def main() -> None:
     load = os.getloadavg()
     print(f"machine: {os.cpu_count()} cores, load average {load[0]:.2f} at the start")
     out = {}
+    forget = None
+    if args.fresh_loads:
+        from mjroll.tyre import thermal as tm
+
+        forget = tm._LOADS.clear
     for cycle in args.cycles:
-        res = pairs(lambda mode, c=cycle: run_cycle(c, "halfcar", thermal=mode), args.repeat)
+        res = pairs(lambda mode, c=cycle: run_cycle(c, "halfcar", thermal=mode), args.repeat,
+                    forget)
         out[f"halfcar_{cycle}"] = report(f"half-car {cycle}", *res)
     if args.multibody:
         cycle = args.mb_cycle

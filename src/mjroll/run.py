@@ -567,15 +567,37 @@ def _true_rate(summary: dict, t: np.ndarray) -> None:
 
 
 def _check_finite(obj, path="summary"):
-    from mjroll.errors import SimulationError
+    """Raise SimulationError naming the first non-finite float in a nested summary."""
+    bad = _nonfinite(obj)
+    if bad is not None:
+        from mjroll.errors import SimulationError
+
+        raise SimulationError(f"{path}{bad[0]} is not finite ({bad[1]})")
+
+
+def _nonfinite(obj):
+    """(path suffix, value) of the first non-finite float in ``obj``, or None (the path is
+    built only for it: a summary has hundreds of numbers)."""
     if isinstance(obj, dict):
-        for k, v in obj.items():
-            _check_finite(v, f"{path}.{k}")
+        items = obj.items()
+        fmt = ".{}"
     elif isinstance(obj, (list, tuple)):
-        for i, v in enumerate(obj):
-            _check_finite(v, f"{path}[{i}]")
+        items = enumerate(obj)
+        fmt = "[{}]"
     elif isinstance(obj, float) and not math.isfinite(obj):
-        raise SimulationError(f"{path} is not finite ({obj})")
+        return "", obj
+    else:
+        return None
+    isfinite = math.isfinite
+    for k, v in items:
+        if isinstance(v, float):
+            if not isfinite(v):
+                return fmt.format(k), v
+        elif isinstance(v, (dict, list, tuple)):
+            bad = _nonfinite(v)
+            if bad is not None:
+                return fmt.format(k) + bad[0], bad[1]
+    return None
 
 
 def write_outputs(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
