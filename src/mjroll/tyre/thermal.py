@@ -1092,17 +1092,21 @@ def _grid_of(t: np.ndarray, rate: float, trace=None) -> _Grid:
     """The :class:`_Grid` of the grid ``t`` at ``rate``, kept for the next runs on the same
     grid (a sweep's, the half-car runs of one cycle): its intervals depend on nothing else.
     Found by the grid's content (an equality test costs a tenth of building it), or by the
-    trace the grid was made from (``trace``: smaller)."""
+    trace the grid was made from (``trace``: smaller). Returns (grid, whether ``t`` is the
+    grid of its trace)."""
     key = (t.size, float(t[0]), float(t[-1]), float(rate))
     got = _GRIDS.get(key)
-    if got is not None and (_same_trace(got.trace, trace) or np.array_equal(got.t, t)):
-        return got
+    if got is not None:
+        if _same_trace(got.trace, trace):
+            return got, True
+        if np.array_equal(got.t, t):
+            return got, False
     got = _Grid(t.copy(), rate)
     got.trace = None if trace is None else tuple(np.array(x, copy=True) for x in trace)
     if len(_GRIDS) >= _GRIDS_KEPT:
         _GRIDS.pop(next(iter(_GRIDS)), None)
     _GRIDS[key] = got
-    return got
+    return got, trace is not None
 
 
 def thermal_intervals(time_s: np.ndarray, rate_hz: float) -> np.ndarray:
@@ -1150,21 +1154,22 @@ class _SpeedPart:
 _SPEEDS: dict = {}
 
 
-def _speed_part(g: _Grid, sp: np.ndarray, prm: ThermalParams, trace=None) -> _SpeedPart:
+def _speed_part(g: _Grid, sp: np.ndarray, prm: ThermalParams, by_trace=False) -> _SpeedPart:
     """The :class:`_SpeedPart` of ``sp`` on ``g``, kept for the next runs on the same trace
     (the half-car follows its cycle's speed trace exactly: every run of a cycle, a sweep's
-    alignments and vehicles, shares it). Found by content, as :func:`_grid_of`."""
+    alignments and vehicles, shares it). Found by content, as :func:`_grid_of`, or, where
+    ``by_trace`` (the grid is its trace's: :func:`_grid_of`) and the kept part was made so
+    too, by the grid's trace: the speed is a function of it."""
     key = (id(g), id(prm), sp.shape)
     got = _SPEEDS.get(key)
     if (got is not None and got.grid is g and got.prm is prm
-            and (_same_trace(got.trace, trace) or np.array_equal(got.part.sp, sp))):
+            and ((by_trace and got.by_trace) or np.array_equal(got.part.sp, sp))):
         return got.part
     part = _SpeedPart(g, sp.copy(), prm)
     if len(_SPEEDS) >= _GRIDS_KEPT:
         _SPEEDS.pop(next(iter(_SPEEDS)), None)
     # the grid and the parameters are kept alive with the entry, so their ids stay theirs
-    _SPEEDS[key] = SimpleNamespace(grid=g, prm=prm, part=part, trace=None if trace is None
-                                   else tuple(np.array(x, copy=True) for x in trace))
+    _SPEEDS[key] = SimpleNamespace(grid=g, prm=prm, part=part, by_trace=by_trace)
     return part
 
 
@@ -1267,7 +1272,7 @@ def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams, trace=None) -> _G
     intervals, the interval sums of the loss energy, the speed's and the loads' parts
     (:class:`_SpeedPart`, :class:`_LoadPart`). ``prr``, ``poth``, ``fz`` (m, N) per
     distinct wheel, ``sp`` (1 or m, N) the speed's magnitude."""
-    g0 = _grid_of(t, rate, trace)
+    g0, by_trace = _grid_of(t, rate, trace)
     g = object.__new__(_Grid)                     # the intervals, then this run's sums
     g.__dict__.update(g0.__dict__)
     m = prr.shape[0]
@@ -1278,7 +1283,7 @@ def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams, trace=None) -> _G
     g.base = g.E_rr.sum(axis=1)
     g.E_ot_sum = g.E_ot.sum(axis=1)
     fz_k *= g.idt
-    v = g.speed = _speed_part(g0, sp, prm, trace)
+    v = g.speed = _speed_part(g0, sp, prm, by_trace)
     g.load = lp = _load_part(g0, v, fz_k, prm)
     g.g_out, g.g_wa = lp.g_out, v.g_wa_k
     return g
