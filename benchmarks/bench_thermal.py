@@ -19,6 +19,8 @@ is printed as a share of the off run.
 
 ``--first``: also the first half-car run of a fresh process per mode (imports, tables and
 caches included: what a single ``mjroll run`` pays), one subprocess per mode and repeat.
+``--breakdown N``: also N cold runs per cycle with the thermal code's parts timed (wall
+clock, min over the runs; each part includes its wrapper's microsecond).
 ``--fresh-loads``: forget the loads' part the thermal model keeps between runs
 (``thermal._LOADS``: what a sweep over vehicles, whose loads differ run to run, pays)
 before each cold run.
@@ -97,6 +99,60 @@ def hook_timer() -> dict:
     return acc
 
 
+def breakdown(cycle: str, runs: int) -> None:
+    """Min over ``runs`` cold half-car runs of the time in each part of the thermal code."""
+    import functools
+
+    import mjroll.run as run_mod
+    from mjroll.tyre import thermal as tm
+
+    acc: dict = {}
+    saved = []
+
+    def wrap(mod, name, label):
+        fn = getattr(mod, name)
+        saved.append((mod, name, fn))
+
+        @functools.wraps(fn)
+        def timed(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                acc[label] = acc.get(label, 0.0) + time.perf_counter() - t0
+        setattr(mod, name, timed)
+
+    for name, label in (("integrate_modes", "integrate_modes"), ("_grid_sums", "  grid part"),
+                        ("_chains", "  steps (loop and bookkeeping)"),
+                        ("series_columns", "columns"),
+                        ("cumulative_loss_J", "  cumulative_loss_J"),
+                        ("state_summary", "state summary"), ("heat_balance", "heat balance")):
+        wrap(tm, name, label)
+    wrap(run_mod, "thermal_outcomes", "thermal_outcomes (counterfactual summary)")
+    per: dict = {}
+    try:
+        for i in range(runs + 2):
+            acc.clear()
+            r = run_mod.run_cycle(cycle, "halfcar", thermal="cold")
+            if i < 2:
+                continue
+            acc["    of it the step loop"] = tm._LOOP_WALL_S[0]
+            acc["own time (summary)"] = r.summary["thermal_wall_time_s"]
+            for k, v in acc.items():
+                per.setdefault(k, []).append(v)
+    finally:
+        for mod, name, fn in saved:
+            setattr(mod, name, fn)
+    print(f"half-car {cycle}, cold start, the thermal code's parts (min of {runs} runs):")
+    order = ["integrate_modes", "  grid part", "  steps (loop and bookkeeping)",
+             "    of it the step loop", "columns", "state summary", "heat balance",
+             "thermal_outcomes (counterfactual summary)", "  cumulative_loss_J",
+             "own time (summary)"]
+    for k in order + [k for k in per if k not in order]:
+        if k in per:
+            print(f"  {k:45s} {min(per[k]) * 1e3:6.3f} ms")
+
+
 _FIRST = """
 import time, sys
 t0 = time.process_time()
@@ -128,6 +184,8 @@ def main() -> None:
     ap.add_argument("--mb-repeat", type=int, default=3)
     ap.add_argument("--first", type=int, default=0, metavar="N",
                     help="also N fresh-process first runs per mode (half-car, first cycle)")
+    ap.add_argument("--breakdown", type=int, default=0, metavar="N",
+                    help="also N cold runs per cycle with the thermal code's parts timed")
     ap.add_argument("--fresh-loads", action="store_true",
                     help="forget the thermal model's kept loads' part before each cold run")
     ap.add_argument("--json", action="store_true", help="also print the ratios as JSON")
@@ -160,6 +218,8 @@ def main() -> None:
               f"{inside / min(res[0]) * 100:.2f} % of the off run (" + ", ".join(
                   f"{k} {v * 1e3:.1f} ms" for k, v in per_run.items()) + ")")
         out[f"multibody_{cycle}"]["hook_share"] = inside / min(res[0])
+    for cycle in args.cycles if args.breakdown else ():
+        breakdown(cycle, args.breakdown)
     if args.first:
         first_runs((args.cycles or ["ftp75"])[0], args.first)
     print(f"load average {os.getloadavg()[0]:.2f} at the end")

@@ -60,6 +60,7 @@ import argparse
 import array
 import functools
 import math
+import time
 from dataclasses import asdict, dataclass, replace
 from types import SimpleNamespace
 
@@ -1289,6 +1290,9 @@ def _grid_sums(t, rate, prr, poth, sp, fz, prm: ThermalParams, trace=None) -> _G
     return g
 
 
+_LOOP_WALL_S = [0.0]        # the last _chains call's step loop [s] (wall clock)
+
+
 def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     """The trapezoidal steps of :class:`WheelThermal` for every start (``states``, one
     WheelThermal each, for its constants) and distinct wheel, on the interval sums of
@@ -1311,6 +1315,7 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
     lt, lw, ls = array.array("d"), array.array("d"), array.array("d")
     app_t, app_w, app_s = lt.append, lw.append, ls.append
     consts = []
+    t_loop = time.perf_counter()
     for st in states:
         prm = st.params
         amb = st.ambient_K
@@ -1346,6 +1351,7 @@ def _chains(g: _Grid, states: list, full: list) -> list[dict]:
                 th_w = c * pt + d * pw + f * q
                 app_t(th_t)
                 app_w(th_w)
+    _LOOP_WALL_S[0] = time.perf_counter() - t_loop      # for benchmarks/bench_thermal.py
     n_mode = len(states)
     # tread, wheel; per start and wheel the states th_-1 (= th_0), th_0 .. th_nk
     X = np.frombuffer(lt + lw).reshape(2, n_mode, m, nk + 2)
