@@ -344,15 +344,26 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
     if missing:
         raise RuntimeError(f"model {model!r} left out time-series columns: {', '.join(missing)}")
     t = ts["time_s"].to_numpy()
-    model_flags = {c[len("infeasible_"):]: ts.pop(c).to_numpy(dtype=bool)
-                   for c in list(ts.columns) if c.startswith("infeasible_")}
+    flag_cols = [c for c in ts.columns if c.startswith("infeasible_")]
+    model_flags = {c[len("infeasible_"):]: ts[c].to_numpy(dtype=bool) for c in flag_cols}
     flags, by_cause = feasibility.combine_flags(t.size, feas.flags_at(t), model_flags)
-    ts["infeasible"] = flags
-
+    added = {"infeasible": flags}
     for c in CORNERS:
         frr, loss = series[c]
-        ts[f"rolling_resistance_conv_{c}_N"] = np.interp(t, t_ref, frr)
-        ts[f"loss_power_conv_{c}_W"] = np.interp(t, t_ref, loss)
+        added[f"rolling_resistance_conv_{c}_N"] = np.interp(t, t_ref, frr)
+        added[f"loss_power_conv_{c}_W"] = np.interp(t, t_ref, loss)
+    # the model's flags out and these columns in, each as one operation on the frame
+    # (pandas deletes and inserts a column in a time that grows with the frame's columns:
+    # one by one they cost about 2 ms of a 30 ms half-car run)
+    import pandas as pd
+
+    if any(k in ts.columns for k in added):
+        ts = ts.drop(columns=flag_cols)
+        for k, x in added.items():
+            ts[k] = x
+    else:
+        ts = pd.concat([ts.drop(columns=flag_cols) if flag_cols else ts,
+                        pd.DataFrame(added, index=ts.index, copy=False)], axis=1)
 
     by_wheel = res.rolling_loss_by_wheel_J
     if by_wheel is None:
@@ -443,11 +454,8 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
     multiplier: the speed follows the trace). A counterfactual is the run's loss plus the
     difference of the two series integrals, so the run's own number is never re-estimated.
     """
-    from dataclasses import replace
-
-    from mjroll.tyre import thermal as tm
-
-    t = ts["time_s"].to_numpy(dtype=float)
+    t = (precomputed["time_s"] if precomputed is not None and "time_s" in precomputed
+         else ts["time_s"].to_numpy(dtype=float))
     if t.size < 2:
         return {"thermal_mode": conditions.mode}
     mode = conditions.mode
@@ -456,6 +464,10 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         cum = precomputed["cumulative_J"]
         split = dict(precomputed["extra_by_cause_J"])
     else:
+        from dataclasses import replace
+
+        from mjroll.tyre import thermal as tm
+
         dt = np.diff(t)
         v = ts["speed_mps"].to_numpy(dtype=float)
         n = t.size
@@ -499,8 +511,8 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
     phases = [(_phase_key(p.name), p.start_s - cycle.start_s, p.end_s - cycle.start_s)
               for p in getattr(cycle, "phases", ())]
     # the phases' first and last segments (a phase's segments start inside it)
-    bounds = np.searchsorted(t[:-1] - t[0], [(a - 1e-9, b - 1e-9) for _, a, b in phases]
-                             ).reshape(-1, 2)
+    bounds = np.searchsorted(t[:-1] - t[0] if t[0] else t[:-1],
+                             [(a - 1e-9, b - 1e-9) for _, a, b in phases]).reshape(-1, 2)
     # the loss from the start to the end and to the phases' bounds, per mode
     at = cum(np.concatenate(([t.size - 1], bounds.ravel())))
     run_series = float(at[mode][0])
@@ -555,15 +567,37 @@ def _true_rate(summary: dict, t: np.ndarray) -> None:
 
 
 def _check_finite(obj, path="summary"):
-    from mjroll.errors import SimulationError
+    """Raise SimulationError naming the first non-finite float in a nested summary."""
+    bad = _nonfinite(obj)
+    if bad is not None:
+        from mjroll.errors import SimulationError
+
+        raise SimulationError(f"{path}{bad[0]} is not finite ({bad[1]})")
+
+
+def _nonfinite(obj):
+    """(path suffix, value) of the first non-finite float in ``obj``, or None (the path is
+    built only for it: a summary has hundreds of numbers)."""
     if isinstance(obj, dict):
-        for k, v in obj.items():
-            _check_finite(v, f"{path}.{k}")
+        items = obj.items()
+        fmt = ".{}"
     elif isinstance(obj, (list, tuple)):
-        for i, v in enumerate(obj):
-            _check_finite(v, f"{path}[{i}]")
+        items = enumerate(obj)
+        fmt = "[{}]"
     elif isinstance(obj, float) and not math.isfinite(obj):
-        raise SimulationError(f"{path} is not finite ({obj})")
+        return "", obj
+    else:
+        return None
+    isfinite = math.isfinite
+    for k, v in items:
+        if isinstance(v, float):
+            if not isfinite(v):
+                return fmt.format(k), v
+        elif isinstance(v, (dict, list, tuple)):
+            bad = _nonfinite(v)
+            if bad is not None:
+                return fmt.format(k) + bad[0], bad[1]
+    return None
 
 
 def write_outputs(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
