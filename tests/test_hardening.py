@@ -105,10 +105,16 @@ def _catches(pid: int, sig: int) -> bool:
     return False
 
 
+def _sigint_default():
+    """In the child before exec: a shell's background job starts with SIGINT ignored, which
+    Python keeps (no KeyboardInterrupt); a user's terminal does not, so undo it."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def _run_and_signal(args, sig, after_s, cwd, group=False):
     proc = subprocess.Popen([sys.executable, "-m", "mjroll", *map(str, args)], cwd=cwd,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            start_new_session=True)
+                            start_new_session=True, preexec_fn=_sigint_default)
     deadline = time.monotonic() + 60.0     # the command has started (however loaded the
     while time.monotonic() < deadline:     # machine): its SIGTERM handler is in place
         if proc.poll() is not None or _catches(proc.pid, signal.SIGTERM):
@@ -157,7 +163,8 @@ def test_ctrl_c_while_sweep_workers_start_is_one_line_and_leaves_no_process(tmp_
         # multibody runs: long enough that the sweep is still starting when Ctrl-C comes
         [sys.executable, "-m", "mjroll", "sweep", "--cycles", "nedc,hwfet", "--toe", "0,0.5",
          "--model", "multibody", "--out", str(out), "--workers", "2", "--quiet"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+        preexec_fn=_sigint_default)
     workers = []
     for _ in range(200):          # until both workers exist (they are starting up now)
         time.sleep(0.02)
