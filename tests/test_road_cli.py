@@ -91,3 +91,17 @@ def test_show_gpx_and_crg_examples(capsys):
     c = json.loads(capsys.readouterr().out)
     assert c["route"]["length_m"] == pytest.approx(22.0) and "speed_trace" not in c
     assert [t["track"] for t in c["surface"]["tracks"]] == ["right", "left"]
+
+
+def test_every_example_with_a_speed_trace_can_drive_the_multibody_car():
+    """A user's first try is an example with the default model, which starts from rest: the
+    GPS example's trace must start at rest (the logger runs while the car is parked)."""
+    from mjroll.multibody.sim import _check_starts_at_rest
+    from mjroll.road import EXAMPLES, load_route
+    from mjroll.road.route import route_cycle
+
+    for name in EXAMPLES:
+        route = load_route(name)
+        if route.speed_mps is None and route.speed_limit_mps is None:
+            continue
+        _check_starts_at_rest(route_cycle(route))

@@ -13,8 +13,8 @@ that the shipped files are what this module makes.
   minimum (175 m at e = 7 %), as on older roads; a driver slows for it.
 * ``iso8608_class_c_400m.crg``: 400 m of ISO 8608 class C roughness, two tracks 1.6 m apart,
   seed 1 (``mjroll road profile --class C --length-m 400 --seed 1``), as OpenCRG LRFI.
-* ``synthetic_drive.gpx``: the first 2 km of the rural road driven at its speed limits,
-  logged at 1 Hz with a smartphone-like GPS error (2.0 m Gauss-Markov with a 60 s
+* ``synthetic_drive.gpx``: the first 2 km of the rural road driven at its speed limits
+  from rest, after 10 s logged parked, logged at 1 Hz with a smartphone-like GPS error (2.0 m Gauss-Markov with a 60 s
   correlation time plus 0.7 m white noise per horizontal axis, i.e. about 5 m 95 % radius,
   the figure of open-sky smartphone fixes; 4 m + 1.5 m vertically), placed near 48 N 11 E.
 """
@@ -91,9 +91,14 @@ GPS_NOISE = {"sigma_m": 2.0, "tau_s": 60.0, "white_m": 0.7, "sigma_z_m": 4.0,
              "tau_z_s": 120.0, "white_z_m": 1.5}
 
 
+#: Seconds of the synthetic GPS drive logged parked before the car moves off.
+PARKED_S = 10.0
+
+
 def write_gps_drive(path, rural_csv) -> None:
     from dataclasses import replace
 
+    from mjroll.cycles import Cycle
     from mjroll.road.gpx import write_gpx
     from mjroll.road.route import cycle_from_speed, read_route_csv, speed_profile
 
@@ -102,7 +107,13 @@ def write_gps_drive(path, rural_csv) -> None:
     part = replace(r, curvature_1pm=r.curvature_1pm[:n], heading_rad=r.heading_rad[:n],
                    x_m=r.x_m[:n], y_m=r.y_m[:n], z_m=r.z_m[:n], grade=r.grade[:n],
                    bank=r.bank[:n], speed_limit_mps=r.speed_limit_mps[:n], rows=None)
-    cyc = cycle_from_speed(part, speed_profile(part))
+    drive = cycle_from_speed(part, speed_profile(part))
+    # The logger runs before the car moves off, as on a real drive: without the parked fixes
+    # the speed smoothing's one-sided start reads 10 km/h at t = 0, and the multibody car,
+    # which starts from rest, would refuse the example.
+    t = np.concatenate([[0.0], drive.time_s + PARKED_S])
+    v = np.concatenate([[0.0], drive.speed_mps])
+    cyc = Cycle(drive.name, t, v, source=drive.source)
     write_gpx(path, part, cyc, noise=GPS_NOISE, seed=1, name="synthetic drive, rural road")
 
 
