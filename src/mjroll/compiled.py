@@ -37,23 +37,13 @@ from pathlib import Path
 
 import numpy as np
 
+from mjroll.resources import cache_root
+
 #: Modules (relative to the package) that hold kernels; their sources key the disk cache.
 KERNEL_SOURCES = ("compiled.py", "driver.py", "tyre/fast_kernel.py", "road/lookup.py",
                   "multibody/tyre_element.py", "multibody/stepper.py")
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
-
-
-def cache_root() -> Path | None:
-    """mjroll's cache folder: ``$MJROLL_CACHE_DIR``, else ``$XDG_CACHE_HOME/mjroll`` or
-    ``~/.cache/mjroll``; None when ``MJROLL_CACHE_DIR`` is set empty (no disk cache)."""
-    root = os.environ.get("MJROLL_CACHE_DIR")
-    if root == "":
-        return None
-    if root is None:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        root = os.path.join(base, "mjroll")
-    return Path(root)
 
 
 def _want_interpreted() -> tuple[bool, str | None]:

@@ -1,4 +1,4 @@
-"""Where the packaged data (cycle tables, MJCF files, tyre files) live.
+"""Where the packaged data (cycle tables, MJCF files, tyre files) and mjroll's cache live.
 
 A wheel carries ``cycles/``, ``mjcf/`` and ``roads/`` inside the package as ``mjroll/_data/...``
 (see ``pyproject.toml``); an editable install or a source checkout reads them from the top
@@ -7,6 +7,7 @@ of the repository. Both are tried, in that order.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
@@ -55,3 +56,15 @@ def code_fingerprint() -> str:
                     h.update(path.read_bytes())
         _FINGERPRINT = h.hexdigest()
     return _FINGERPRINT
+
+
+def cache_root() -> Path | None:
+    """mjroll's cache folder: ``$MJROLL_CACHE_DIR``, else ``$XDG_CACHE_HOME/mjroll`` or
+    ``~/.cache/mjroll``; None when ``MJROLL_CACHE_DIR`` is set empty (no disk cache)."""
+    root = os.environ.get("MJROLL_CACHE_DIR")
+    if root == "":
+        return None
+    if root is None:
+        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+        root = os.path.join(base, "mjroll")
+    return Path(root)

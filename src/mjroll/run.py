@@ -613,27 +613,6 @@ def write_outputs(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
 
 
 # --- routes (issue 15) -------------------------------------------------------------------------
-def prepare_route(route, *, roughness: str | None = None, seed: int = 1, surface=None,
-                  track_m: float = 1.6):
-    """A route (file, example name or :class:`mjroll.road.Route`) with the surface asked
-    for: an ISO 8608 class laid on it (``roughness``, ``seed``) or a surface file."""
-    from mjroll.road import load_route
-    from mjroll.road.roughness import load_surface, roughness_for_route
-
-    rt = load_route(route)
-    if roughness and surface:
-        raise InputError("give a roughness class or a surface file, not both", source="surface")
-    if roughness:
-        rt = rt.with_surface(roughness_for_route(rt, roughness, seed=seed, track_m=track_m))
-    elif surface:
-        srf = load_surface(surface, track_m)
-        if srf.s0_m > 1e-6 or srf.end_m < rt.length_m - 1e-6:
-            raise InputError(f"the surface covers {srf.s0_m:.1f}-{srf.end_m:.1f} m, the route "
-                             f"0-{rt.length_m:.1f} m", source=str(surface))
-        rt = rt.with_surface(srf)
-    return rt
-
-
 #: The half-car drives a route only if it is straight to this curvature (radius 10 km: at
 #: 30 m/s a lateral acceleration of 0.09 m/s^2, what a GPS track's smoothing leaves of noise).
 HALFCAR_MAX_CURVATURE_1PM = 1e-4
@@ -644,7 +623,7 @@ def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
               mu: float | None = None, options: Mapping[str, Any] | None = None,
               **kw) -> RunResult:
     """Drive ``route`` (a :class:`mjroll.road.Route`, a route file or an example name; see
-    :func:`prepare_route` for its surface) with ``model``.
+    :func:`mjroll.road.prepare_route` for its surface) with ``model``.
 
     The speed trace is :func:`mjroll.road.route.route_cycle`'s: ``cycle`` (a cycle's speed
     mapped onto the route by distance), ``speed_limit_kmh`` with the comfort lateral
@@ -658,6 +637,8 @@ def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
     :func:`run_cycle`.
     """
     from mjroll.road.route import A_LAT_COMFORT_MPS2, MU_DRY, check_grip, route_cycle
+
+    from mjroll.road import prepare_route
 
     rt = prepare_route(route) if not hasattr(route, "curvature_1pm") else route
     opts = dict(options or {})

@@ -64,10 +64,7 @@ def head(route, length_m: float | None):
     if not (math.isfinite(length_m) and length_m >= MIN_STUDY_LENGTH_M):
         raise InputError(f"must be at least {MIN_STUDY_LENGTH_M:g} m, got {length_m:g}",
                          source="--length-m")
-    n = int(math.floor(length_m / route.ds_m + 1e-9)) + 1
-    cut = {f.name: getattr(route, f.name)[:n] for f in dataclasses.fields(route)
-           if isinstance(getattr(route, f.name), np.ndarray)}
-    return dataclasses.replace(route, **cut, surface=None, cycle=None, rows=None)
+    return route.head(length_m)
 
 
 def route_cases(route, seed: int = 1) -> dict:

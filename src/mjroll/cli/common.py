@@ -1,4 +1,5 @@
-"""Options shared by several sub-commands: static alignment, output folders, progress."""
+"""Options shared by several sub-commands: static alignment, output folders, progress,
+tyre temperature, routes."""
 
 from __future__ import annotations
 
@@ -208,3 +209,29 @@ def thermal_from_args(args):
                          "--warm-start and --tyre-start-c", source="--tyre-start-c")
     return ThermalConditions(mode="warm" if args.warm_start else "cold",
                              ambient_c=args.ambient_c, tyre_start_c=args.tyre_start_c)
+
+
+# --- routes (mjroll road show, mjroll run ROUTE) ----------------------------------------------
+def add_route_options(p, cycle_dest: str = "cycle", mu_note: str = "") -> None:
+    """A route's speed trace (``--cycle`` into ``cycle_dest``, ``--speed-limit-kmh``,
+    ``--a-lat``), its grip check (``--mu``; ``mu_note`` is added to its help) and its surface
+    (``--roughness``, ``--seed``, ``--surface``, ``--track-m``): the arguments of
+    :func:`mjroll.road.prepare_route` and :func:`mjroll.road.route.route_cycle`."""
+    from mjroll.road.route import A_LAT_COMFORT_MPS2, MU_DRY
+
+    p.add_argument("--cycle", dest=cycle_dest, metavar="NAME_OR_PATH",
+                   help="drive this cycle's speed trace along the route (mapped by distance)")
+    p.add_argument("--speed-limit-kmh", type=bounded_number(400.0, "km/h", low=0.0),
+                   metavar="V", help="legal limit: the driver's speed profile follows it")
+    p.add_argument("--a-lat", type=bounded_number(15.0, "m/s^2", low=0.0), metavar="M/S2",
+                   default=A_LAT_COMFORT_MPS2,
+                   help=f"comfort lateral acceleration (default {A_LAT_COMFORT_MPS2})")
+    p.add_argument("--mu", type=bounded_number(3.0, "", low=0.0), default=MU_DRY,
+                   help=f"tyre-road friction of the grip check (default {MU_DRY}{mu_note})")
+    p.add_argument("--roughness", metavar="A-H",
+                   help="lay an ISO 8608 random surface of this class on the route")
+    p.add_argument("--seed", type=int, default=1, help="seed of --roughness (default 1)")
+    p.add_argument("--surface", metavar="FILE",
+                   help="lay this surface on the route (two-track CSV or OpenCRG grid)")
+    p.add_argument("--track-m", type=bounded_number(5.0, "m", low=0.0), default=1.6,
+                   metavar="M", help="wheel-track distance (default 1.6, the SUV's)")

@@ -12,13 +12,12 @@ import json
 import math
 from pathlib import Path
 
-from mjroll.cli.common import bounded_number
+from mjroll.cli.common import add_route_options, bounded_number
 from mjroll.errors import InputError
 
 
 def register(sub) -> None:
     from mjroll.road import EXAMPLES
-    from mjroll.road.route import A_LAT_COMFORT_MPS2, MU_DRY
 
     p = sub.add_parser("road", help="inspect routes and road surfaces, generate roughness",
                        description="Routes (CSV, GPX, OpenCRG) and road roughness (ISO 8608).")
@@ -32,16 +31,7 @@ def register(sub) -> None:
         "the speed trace needs more grip than --mu.")
     show.add_argument("route", metavar="ROUTE",
                       help=f"route file (.csv, .gpx, .crg) or example ({', '.join(EXAMPLES)})")
-    show.add_argument("--cycle", metavar="NAME_OR_PATH",
-                      help="drive this cycle's speed trace along the route (by distance)")
-    show.add_argument("--speed-limit-kmh", type=bounded_number(400.0, "km/h", low=0.0),
-                      metavar="V", help="legal limit: the driver's speed profile follows it")
-    show.add_argument("--a-lat", type=bounded_number(15.0, "m/s^2", low=0.0), metavar="M/S2",
-                      default=A_LAT_COMFORT_MPS2,
-                      help=f"comfort lateral acceleration (default {A_LAT_COMFORT_MPS2})")
-    show.add_argument("--mu", type=bounded_number(3.0, "", low=0.0), default=MU_DRY,
-                      help=f"tyre-road friction for the grip check (default {MU_DRY})")
-    _surface_options(show)
+    add_route_options(show, mu_note="; beyond it exit 2")
     show.add_argument("--json", action="store_true", help="print JSON only")
     show.add_argument("--plot", metavar="FILE.png", help="draw the route into FILE.png")
     show.set_defaults(func=run_show)
@@ -67,34 +57,12 @@ def register(sub) -> None:
     prof.set_defaults(func=run_profile)
 
 
-def _surface_options(p) -> None:
-    p.add_argument("--roughness", metavar="A-H",
-                   help="lay an ISO 8608 random surface of this class on the route")
-    p.add_argument("--seed", type=int, default=1, help="seed of --roughness (default 1)")
-    p.add_argument("--surface", metavar="FILE",
-                   help="lay this surface on the route (two-track CSV or OpenCRG grid)")
-    p.add_argument("--track-m", type=bounded_number(5.0, "m", low=0.0), default=1.6,
-                   metavar="M", help="wheel-track distance (default 1.6, the SUV's)")
-
-
 def _road(args):
     """The route of the arguments, with the surface the options ask for."""
-    from mjroll.road import load_route
-    from mjroll.road.roughness import load_surface, roughness_for_route
+    from mjroll.road import prepare_route
 
-    route = load_route(args.route)
-    if args.roughness and args.surface:
-        raise InputError("give --roughness or --surface, not both", source="--surface")
-    if args.roughness:
-        route = route.with_surface(roughness_for_route(route, args.roughness, seed=args.seed,
-                                                       track_m=args.track_m))
-    elif args.surface:
-        srf = load_surface(args.surface, args.track_m)
-        if srf.s0_m > 1e-6 or srf.end_m < route.length_m - 1e-6:
-            raise InputError(f"the surface covers {srf.s0_m:.1f}-{srf.end_m:.1f} m, the route "
-                             f"0-{route.length_m:.1f} m", source=args.surface)
-        route = route.with_surface(srf)
-    return route
+    return prepare_route(args.route, roughness=args.roughness, seed=args.seed,
+                         surface=args.surface, track_m=args.track_m)
 
 
 def _clean(obj):

@@ -6,6 +6,7 @@ import json
 
 from mjroll.cli.common import (
     add_alignment_options,
+    add_route_options,
     add_thermal_options,
     alignment_from_args,
     bounded_number,
@@ -21,7 +22,6 @@ def register(sub) -> None:
     from mjroll.run import DEFAULT_MODEL, MAX_RATE_HZ, MODELS
     from mjroll.multibody.sim import DEFAULT_TIMESTEP_S as MB_STEP_S
     from mjroll.road import EXAMPLES as ROAD_EXAMPLES
-    from mjroll.road.route import A_LAT_COMFORT_MPS2, MU_DRY
 
     p = sub.add_parser(
         "run", help="simulate one cycle and compare with the conventional rolling loss",
@@ -60,23 +60,8 @@ def register(sub) -> None:
     g = p.add_argument_group(
         "routes", "when the argument is a route: the speed trace (one of --cycle, "
         "--speed-limit-kmh, or the route's own speed), its grip check, the surface")
-    g.add_argument("--cycle", dest="route_cycle", metavar="NAME_OR_PATH",
-                   help="drive this cycle's speed trace along the route (mapped by distance)")
-    g.add_argument("--speed-limit-kmh", type=bounded_number(400.0, "km/h", low=0.0),
-                   metavar="V", help="legal limit: the driver's speed profile follows it")
-    g.add_argument("--a-lat", type=bounded_number(15.0, "m/s^2", low=0.0), metavar="M/S2",
-                   default=A_LAT_COMFORT_MPS2,
-                   help=f"comfort lateral acceleration (default {A_LAT_COMFORT_MPS2})")
-    g.add_argument("--mu", type=bounded_number(3.0, "", low=0.0), default=MU_DRY,
-                   help=f"tyre-road friction of the grip check (default {MU_DRY}; beyond it "
-                   "exit 2 unless --allow-infeasible)")
-    g.add_argument("--roughness", metavar="A-H",
-                   help="lay an ISO 8608 random surface of this class on the route")
-    g.add_argument("--seed", type=int, default=1, help="seed of --roughness (default 1)")
-    g.add_argument("--surface", metavar="FILE",
-                   help="lay this surface on the route (two-track CSV or OpenCRG grid)")
-    g.add_argument("--track-m", type=bounded_number(5.0, "m", low=0.0), default=1.6,
-                   metavar="M", help="wheel-track distance of --roughness (default 1.6)")
+    add_route_options(g, cycle_dest="route_cycle",
+                      mu_note="; beyond it exit 2 unless --allow-infeasible")
     g.add_argument("--envelope", choices=("tandem", "average", "point"), default=None,
                    help="the tyre's enveloping of the roughness (default tandem: MF-Swift's "
                    "tandem elliptical cam)")
@@ -106,7 +91,8 @@ def run(args) -> int:
     common = dict(vehicle=args.vehicle, tyre_model=args.tyre_model,
                   alignment=alignment_from_args(args), options=options, thermal=thermal)
     if is_route(args.cycle):
-        from mjroll.run import prepare_route, run_route
+        from mjroll.road import prepare_route
+        from mjroll.run import run_route
 
         route = prepare_route(args.cycle, roughness=args.roughness, seed=args.seed,
                               surface=args.surface, track_m=args.track_m)

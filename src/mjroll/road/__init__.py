@@ -13,7 +13,7 @@ from pathlib import Path
 from mjroll.errors import InputError
 from mjroll.road.route import Route, read_route_csv
 
-__all__ = ["EXAMPLES", "Route", "is_route", "load_route", "read_route_csv"]
+__all__ = ["EXAMPLES", "Route", "is_route", "load_route", "prepare_route", "read_route_csv"]
 
 #: Shipped example routes (``roads/`` of the repository, ``roads/SOURCES.md``).
 EXAMPLES = {
@@ -72,3 +72,23 @@ def is_route(name_or_path) -> bool:
         except OSError:
             return False
     return False
+
+
+def prepare_route(route, *, roughness: str | None = None, seed: int = 1, surface=None,
+                  track_m: float = 1.6):
+    """A route (file, example name or :class:`mjroll.road.Route`) with the surface asked
+    for: an ISO 8608 class laid on it (``roughness``, ``seed``) or a surface file."""
+    from mjroll.road.roughness import load_surface, roughness_for_route
+
+    rt = load_route(route)
+    if roughness and surface:
+        raise InputError("give a roughness class or a surface file, not both", source="surface")
+    if roughness:
+        rt = rt.with_surface(roughness_for_route(rt, roughness, seed=seed, track_m=track_m))
+    elif surface:
+        srf = load_surface(surface, track_m)
+        if srf.s0_m > 1e-6 or srf.end_m < rt.length_m - 1e-6:
+            raise InputError(f"the surface covers {srf.s0_m:.1f}-{srf.end_m:.1f} m, the route "
+                             f"0-{rt.length_m:.1f} m", source=str(surface))
+        rt = rt.with_surface(srf)
+    return rt

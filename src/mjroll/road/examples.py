@@ -96,17 +96,13 @@ PARKED_S = 10.0
 
 
 def write_gps_drive(path, rural_csv) -> None:
-    from dataclasses import replace
 
     from mjroll.cycles import Cycle
     from mjroll.road.gpx import write_gpx
     from mjroll.road.route import cycle_from_speed, read_route_csv, speed_profile
 
     r = read_route_csv(rural_csv)
-    n = int(2000.0 / r.ds_m) + 1
-    part = replace(r, curvature_1pm=r.curvature_1pm[:n], heading_rad=r.heading_rad[:n],
-                   x_m=r.x_m[:n], y_m=r.y_m[:n], z_m=r.z_m[:n], grade=r.grade[:n],
-                   bank=r.bank[:n], speed_limit_mps=r.speed_limit_mps[:n], rows=None)
+    part = r.head(2000.0)
     drive = cycle_from_speed(part, speed_profile(part))
     # The logger runs before the car moves off, as on a real drive: without the parked fixes
     # the speed smoothing's one-sided start reads 10 km/h at t = 0, and the multibody car,

@@ -50,7 +50,7 @@ from __future__ import annotations
 
 import csv
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
 
 import numpy as np
@@ -197,6 +197,14 @@ class Route:
 
     def with_speed(self, speed_mps=None, speed_limit_mps=None) -> "Route":
         return replace(self, speed_mps=speed_mps, speed_limit_mps=speed_limit_mps)
+
+    def head(self, length_m: float) -> "Route":
+        """The first ``length_m`` of this route (all of it if it is shorter): its stations'
+        arrays cut, without a surface, a recorded trace or the input's line labels."""
+        n = min(self.n, int(math.floor(length_m / self.ds_m + 1e-9)) + 1)
+        cut = {f.name: getattr(self, f.name)[:n] for f in fields(self)
+               if isinstance(getattr(self, f.name), np.ndarray)}
+        return replace(self, **cut, surface=None, cycle=None, rows=None)
 
     # --- the grid ----------------------------------------------------------------------------
     @property

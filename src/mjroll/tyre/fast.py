@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import hashlib
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -258,17 +257,16 @@ class EBMTable:
 # MJROLL_CACHE_DIR overrides the location; MJROLL_CACHE_DIR="" disables the cache.
 
 def _cache_file(key) -> Path | None:
-    root = os.environ.get("MJROLL_CACHE_DIR")
-    if root == "":
-        return None
+    from mjroll.resources import cache_root
+
+    root = cache_root()
     if root is None:
-        base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
-        root = os.path.join(base, "mjroll")
+        return None
     here = Path(__file__).resolve().parent
     h = hashlib.sha256(repr(key).encode())
     for name in ("ebm.py", "fast.py"):
         h.update((here / name).read_bytes())
-    return Path(root) / f"ebm_table_{h.hexdigest()[:20]}.npz"
+    return root / f"ebm_table_{h.hexdigest()[:20]}.npz"
 
 
 def _load_disk(key):
