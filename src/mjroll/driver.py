@@ -43,6 +43,7 @@ import numpy as np
 from mjroll import compiled as _c
 from mjroll.compiled import kernel
 from mjroll.errors import InputError
+from mjroll.road.lookup import road_query, route_frame
 
 G_MPS2 = 9.81
 
@@ -406,6 +407,156 @@ class LateralParams:
                              source="integral_radps_per_m")
 
 
+class SteerArrays(NamedTuple):
+    """A steering controller's settings and state as named arrays: what
+    :func:`steering_law` and :func:`steering_start` read (from Python through
+    :class:`LateralController` and :class:`PathFollower`, or inside a vehicle's compiled
+    step: one source)."""
+
+    kind: int              # 0: keep a line (LateralController), 1: a route (PathFollower)
+    wheelbase: float       # L of the bicycle model, m
+    ratio: float           # steering ratio, -
+    la_s: float            # look-ahead time, s
+    la_min: float          # shortest look-ahead, m
+    ki: float              # integral gain, rad/(m s)
+    lim: float             # the steering wheel's lock, rad
+    rate: float            # the hand's fastest rate, rad/s
+    vmin: float            # below this speed the wheel is held, m/s
+    int_max: float         # the integral's clamp, rad of road-wheel steer
+    rear_axle: float       # the rear axle behind the chassis origin (path follower), m
+    kus: float             # the understeer feedforward, rad/(m/s^2) (path follower)
+    line: FVec             # (4,) the line to keep: x0, y0, cos, sin of its heading
+    integral: FVec         # (1,) the integral term, rad of road-wheel steer
+    angle: FVec            # (1,) the steering-wheel angle of the last update, rad
+    lat_err: FVec          # (1,) the last update's lateral error (+ left), m
+    head_err: FVec         # (1,) the last update's heading error, rad (path follower)
+    route_s: FVec          # (1,) the rear axle's route distance (path follower), m
+
+
+def steer_arrays(params, kind: int = 0, rear_axle_m: float = 0.0,
+                 kus: float = 0.0) -> SteerArrays:
+    """The :class:`SteerArrays` of :class:`LateralParams` ``params`` (and a path follower's
+    rear axle and understeer gradient), in their initial state."""
+    one = lambda: np.zeros(1)  # noqa: E731
+    return SteerArrays(
+        kind=int(kind), wheelbase=float(params.wheelbase_m), ratio=float(params.steering_ratio),
+        la_s=float(params.lookahead_s), la_min=float(params.lookahead_min_m),
+        ki=float(params.integral_radps_per_m), lim=float(params.max_steering_wheel_rad),
+        rate=float(params.max_steering_rate_radps), vmin=float(params.min_speed_mps),
+        int_max=0.02, rear_axle=float(rear_axle_m), kus=float(kus),
+        line=np.array([0.0, 0.0, 1.0, 0.0]), integral=one(), angle=one(), lat_err=one(),
+        head_err=one(), route_s=one())
+
+
+def steer_from_binding(b):
+    """The :class:`SteerArrays` of the binding ``b`` (compiled code)."""
+    return SteerArrays(
+        kind=_c.i64s(b, 0), wheelbase=_c.f64s(b, 1), ratio=_c.f64s(b, 2), la_s=_c.f64s(b, 3),
+        la_min=_c.f64s(b, 4), ki=_c.f64s(b, 5), lim=_c.f64s(b, 6), rate=_c.f64s(b, 7),
+        vmin=_c.f64s(b, 8), int_max=_c.f64s(b, 9), rear_axle=_c.f64s(b, 10),
+        kus=_c.f64s(b, 11), line=_c.f64v(b, 12), integral=_c.f64v(b, 13),
+        angle=_c.f64v(b, 14), lat_err=_c.f64v(b, 15), head_err=_c.f64v(b, 16),
+        route_s=_c.f64v(b, 17))
+
+
+if not _c.INTERPRETED:
+    steer_from_binding = kernel(steer_from_binding)
+
+
+def steering_start(S, G, E, x_m, y_m, heading_rad):
+    """Start a steering law (:func:`steering_law`) from the car's pose: the line to keep
+    through ``(x, y)`` along ``heading``; a path follower finds its rear axle on the route
+    of the tables ``G``, ``E`` (:class:`mjroll.road.lookup.RoadLookup`; the hint its last
+    distance) and resets its state."""
+    if S.kind == 0:
+        S.line[0] = x_m
+        S.line[1] = y_m
+        S.line[2] = math.cos(heading_rad)
+        S.line[3] = math.sin(heading_rad)
+        return
+    lr = S.rear_axle
+    xr = x_m - lr * math.cos(heading_rad)
+    yr = y_m - lr * math.sin(heading_rad)
+    s = S.route_s[0]
+    for _ in range(3):
+        s = road_query(G, E, xr, yr, s)[4]
+    S.integral[0] = 0.0
+    S.angle[0] = 0.0
+    S.route_s[0] = s
+    S.lat_err[0] = 0.0
+    S.head_err[0] = 0.0
+
+
+def steering_law(S, G, E, x_m, y_m, hx, hy, v_mps, dt_s):
+    """The steering-wheel angle [rad] for the car at ``(x, y)`` with the heading ``(hx,
+    hy)`` (world frame; unit for the line keeper) and speed ``v``; updates the state.
+
+    ``S.kind`` 0: :class:`LateralController`'s law (the line of ``S.line``); 1:
+    :class:`PathFollower`'s (the route of the tables ``G``, ``E``). The demand
+    ``i_s delta`` is limited to the lock and to the hand's rate from the last angle
+    (``max``/``min`` as Python computes them: the first of equals)."""
+    if S.kind == 0:
+        cx = S.line[2]
+        cy = S.line[3]
+        dx = x_m - S.line[0]
+        dy = y_m - S.line[1]
+        e = -cy * dx + cx * dy           # lateral offset, + left of the line
+        psi = math.atan2(cx * hy - cy * hx, cx * hx + cy * hy)
+        S.lat_err[0] = e
+        if v_mps < S.vmin:
+            return S.angle[0]
+        ld = v_mps * S.la_s
+        ld = ld if ld > S.la_min else S.la_min
+        alpha = math.atan2(-e, ld) - psi
+        delta = math.atan(S.wheelbase * 2.0 * math.sin(alpha) / ld)
+        integ = S.integral[0] - S.ki * e * dt_s
+        integ = integ if integ < S.int_max else S.int_max
+        S.integral[0] = integ if integ > -S.int_max else -S.int_max
+        sw = S.ratio * (delta + S.integral[0])
+    else:
+        hn = math.hypot(hx, hy)
+        cx = hx / hn
+        cy = hy / hn
+        xr = x_m - S.rear_axle * cx
+        yr = y_m - S.rear_axle * cy
+        q = road_query(G, E, xr, yr, S.route_s[0])
+        s = q[4]
+        e = q[5]
+        S.route_s[0] = s
+        th = route_frame(G, s)[2]
+        psi = math.atan2(cx * math.sin(th) - cy * math.cos(th),
+                         cx * math.cos(th) + cy * math.sin(th))
+        S.lat_err[0] = e
+        S.head_err[0] = -psi
+        if v_mps < S.vmin:
+            return S.angle[0]
+        ld = v_mps * S.la_s
+        ld = ld if ld > S.la_min else S.la_min
+        g = route_frame(G, s + ld)
+        dx = g[0] - xr
+        dy = g[1] - yr
+        a = dx * cx + dy * cy
+        b = dy * cx - dx * cy
+        kappa = 2.0 * b / (a * a + b * b)
+        integ = S.integral[0] - S.ki * e * dt_s
+        integ = integ if integ < S.int_max else S.int_max
+        S.integral[0] = integ if integ > -S.int_max else -S.int_max
+        delta = (math.atan(S.wheelbase * kappa)
+                 + S.kus * v_mps * v_mps * kappa + S.integral[0])
+        sw = S.ratio * delta
+    lim = S.lim
+    sw = sw if sw < lim else lim
+    sw = sw if sw > -lim else -lim
+    step = S.rate * dt_s
+    last = S.angle[0]
+    hi = last + step
+    sw = sw if sw < hi else hi
+    lo = last - step
+    sw = sw if sw > lo else lo
+    S.angle[0] = sw
+    return sw
+
+
 class LateralController:
     """Keeps the car on a straight line: pure pursuit (Coulter, *Implementation of the Pure
     Pursuit Path Tracking Algorithm*, CMU-RI-TR-92-01, 1992) with a small integral term.
@@ -418,21 +569,22 @@ class LateralController:
     ``delta = atan(L kappa)``. The integral ``-k_i int(e) dt`` (clamped) removes a steady
     offset. The steering-wheel angle is ``i_s delta``, + counter-clockwise (steer left),
     limited to the wheel's lock and turned at most at ``max_steering_rate_radps``.
-    ``command`` uses plain floats (it runs at the control rate).
+    ``command`` uses plain floats (it runs at the control rate); the law is
+    :func:`steering_law` on :attr:`arrays` (a compiled vehicle step runs the same).
     """
 
     def __init__(self, params: LateralParams, x0_m: float = 0.0, y0_m: float = 0.0,
                  heading_rad: float = 0.0):
         self.params = params
+        self.arrays = steer_arrays(params, kind=0)
+        self._views = _c.as_views(self.arrays)
         self.set_line(x0_m, y0_m, heading_rad)
-        self._integral = 0.0
-        self._int_max = 0.02  # rad of road-wheel steer
-        self.angle_rad = 0.0
-        self.lateral_error_m = 0.0
+
+    angle_rad = property(lambda self: float(self.arrays.angle[0]))
+    lateral_error_m = property(lambda self: float(self.arrays.lat_err[0]))
 
     def set_line(self, x0_m: float, y0_m: float, heading_rad: float) -> None:
-        self._x0, self._y0 = float(x0_m), float(y0_m)
-        self._cx, self._cy = math.cos(heading_rad), math.sin(heading_rad)
+        steering_start(self._views, None, None, float(x0_m), float(y0_m), heading_rad)
 
     def start(self, x_m: float, y_m: float, heading_rad: float) -> None:
         """The line to keep: through the car's pose when the cycle starts."""
@@ -442,25 +594,7 @@ class LateralController:
                 dt_s: float) -> float:
         """Steering-wheel angle [rad] for the car at ``(x, y)`` with the unit heading
         ``(hx, hy)`` (world frame) and speed ``v``."""
-        p = self.params
-        dx, dy = x_m - self._x0, y_m - self._y0
-        e = -self._cy * dx + self._cx * dy           # lateral offset, + left of the line
-        psi = math.atan2(self._cx * hy - self._cy * hx, self._cx * hx + self._cy * hy)
-        self.lateral_error_m = e
-        if v_mps < p.min_speed_mps:
-            return self.angle_rad
-        ld = max(p.lookahead_min_m, v_mps * p.lookahead_s)
-        alpha = math.atan2(-e, ld) - psi
-        delta = math.atan(p.wheelbase_m * 2.0 * math.sin(alpha) / ld)
-        integ = self._integral - p.integral_radps_per_m * e * dt_s
-        self._integral = max(-self._int_max, min(self._int_max, integ))
-        sw = p.steering_ratio * (delta + self._integral)
-        lim = p.max_steering_wheel_rad
-        sw = max(-lim, min(lim, sw))
-        step = p.max_steering_rate_radps * dt_s
-        last = self.angle_rad
-        self.angle_rad = max(last - step, min(last + step, sw))
-        return self.angle_rad
+        return steering_law(self._views, None, None, x_m, y_m, hx, hy, v_mps, dt_s)
 
 
 @dataclass(frozen=True)
@@ -491,9 +625,9 @@ class PathFollower:
     """Follows a route's centre line: pure pursuit with preview on the path, understeer
     feedforward and an integral of the lateral error (issue 15).
 
-    ``road`` is a :class:`mjroll.road.lookup.RoadLookup` (its ``project`` and ``frame``).
-    Every update (the steering rate), with the rear axle's centre ``r`` (``rear_axle_m``
-    behind the chassis origin along its heading ``h``):
+    ``road`` is a :class:`mjroll.road.lookup.RoadLookup` (its tables). Every update (the
+    steering rate), with the rear axle's centre ``r`` (``rear_axle_m`` behind the chassis
+    origin along its heading ``h``):
 
     * ``(s_r, e) = project(r)``: its route distance and lateral offset (+ left); the
       heading error ``psi = atan2(h) - theta(s_r)``;
@@ -509,69 +643,39 @@ class PathFollower:
       :class:`LateralController`.
 
     ``lateral_error_m``, ``heading_error_rad`` and ``route_s_m`` hold the last update's
-    figures. ``command`` uses plain floats (interpreted :func:`road_query` on the lookup's
-    list tables, a few microseconds).
+    figures. The law is :func:`steering_law` on :attr:`arrays` (plain floats from Python,
+    interpreted :func:`road_query` on the lookup's list tables, a few microseconds; a
+    compiled vehicle step runs the same on the tables' arrays).
     """
 
     def __init__(self, params: PathParams, road):
         self.params = params
         self.road = road
-        self._int_max = 0.02  # rad of road-wheel steer
+        self.arrays = steer_arrays(params.lateral, kind=1, rear_axle_m=params.rear_axle_m,
+                                   kus=params.understeer_gradient_rad_per_mps2)
+        self._views = _c.as_views(self.arrays)
         self.reset()
 
+    angle_rad = property(lambda self: float(self.arrays.angle[0]))
+    lateral_error_m = property(lambda self: float(self.arrays.lat_err[0]))
+    heading_error_rad = property(lambda self: float(self.arrays.head_err[0]))
+    route_s_m = property(lambda self: float(self.arrays.route_s[0]))
+
     def reset(self, s_m: float = 0.0) -> None:
-        self._integral = 0.0
-        self.angle_rad = 0.0
-        self.route_s_m = float(s_m)
-        self.lateral_error_m = 0.0
-        self.heading_error_rad = 0.0
+        a = self.arrays
+        a.integral[0] = a.angle[0] = a.lat_err[0] = a.head_err[0] = 0.0
+        a.route_s[0] = float(s_m)
 
     def start(self, x_m: float, y_m: float, heading_rad: float) -> None:
         """Find the car on the route (the projection's hint: its last distance)."""
-        lr = self.params.rear_axle_m
-        xr = x_m - lr * math.cos(heading_rad)
-        yr = y_m - lr * math.sin(heading_rad)
-        s = self.route_s_m
-        for _ in range(3):
-            s, _ = self.road.project(xr, yr, s)
-        self.reset(s)
+        steering_start(self._views, self.road.G, self.road.E, x_m, y_m, heading_rad)
 
     def command(self, x_m: float, y_m: float, hx: float, hy: float, v_mps: float,
                 dt_s: float) -> float:
         """Steering-wheel angle [rad] for the car at ``(x, y)`` with the heading ``(hx, hy)``
         (world frame, not necessarily unit) and speed ``v``."""
-        p = self.params
-        lp = p.lateral
-        hn = math.hypot(hx, hy)
-        cx, cy = hx / hn, hy / hn
-        xr = x_m - p.rear_axle_m * cx
-        yr = y_m - p.rear_axle_m * cy
-        s, e = self.road.project(xr, yr, self.route_s_m)
-        self.route_s_m = s
-        _, _, th, _ = self.road.frame(s)
-        psi = math.atan2(cx * math.sin(th) - cy * math.cos(th),
-                         cx * math.cos(th) + cy * math.sin(th))
-        self.lateral_error_m = e
-        self.heading_error_rad = -psi
-        if v_mps < lp.min_speed_mps:
-            return self.angle_rad
-        ld = max(lp.lookahead_min_m, v_mps * lp.lookahead_s)
-        gx, gy, _, _ = self.road.frame(s + ld)
-        dx, dy = gx - xr, gy - yr
-        a = dx * cx + dy * cy
-        b = dy * cx - dx * cy
-        kappa = 2.0 * b / (a * a + b * b)
-        integ = self._integral - lp.integral_radps_per_m * e * dt_s
-        self._integral = max(-self._int_max, min(self._int_max, integ))
-        delta = (math.atan(lp.wheelbase_m * kappa)
-                 + p.understeer_gradient_rad_per_mps2 * v_mps * v_mps * kappa + self._integral)
-        sw = lp.steering_ratio * delta
-        lim = lp.max_steering_wheel_rad
-        sw = max(-lim, min(lim, sw))
-        step = lp.max_steering_rate_radps * dt_s
-        last = self.angle_rad
-        self.angle_rad = max(last - step, min(last + step, sw))
-        return self.angle_rad
+        return steering_law(self._views, self.road.G, self.road.E, x_m, y_m, hx, hy, v_mps,
+                            dt_s)
 
 
 def tracking_stats(time_s, speed_mps, target_mps) -> dict:

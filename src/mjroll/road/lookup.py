@@ -205,6 +205,28 @@ def road_query(G, E, x, y, s_hint):
     return (z, -gx * inv, -gy * inv, inv, s, l, hs * ct - zl * st, hs * st + zl * ct)
 
 
+def route_frame(G, s_m):
+    """The centre line of the geometry table ``G`` (:class:`RoadLookup`) at route distance
+    ``s_m``: ``(x, y, heading_rad, curvature_1pm)`` (the clothoid between the stations,
+    straight on beyond the ends). Plain Python on the list table, compiled unchanged on its
+    array (a path follower inside a compiled step)."""
+    n, _, h, ih, length, _, _, _, _ = G[0]
+    last = int(n) - 2
+    i = int(s_m * ih)
+    i = 0 if i < 0 else (last if i > last else i)
+    px, py, c, sn, _, _, _, _, k0 = G[1 + i]
+    t = s_m - i * h
+    if s_m < 0.0 or s_m > length:
+        if s_m > length:
+            px, py, c, sn, _, _, _, _, _ = G[2 + last]
+            t = s_m - length
+        return px + c * t, py + sn * t, math.atan2(sn, c), 0.0
+    k1 = G[2 + i][8]
+    th = math.atan2(sn, c) + k0 * t + (k1 - k0) * t * t / (2 * h)
+    return (px + c * t - sn * k0 * t * t / 2.0, py + sn * t + c * k0 * t * t / 2.0,
+            th, k0 + (k1 - k0) * t / h)
+
+
 class RoadLookup:
     """The precomputed road of one run: tables for :func:`road_query` and per-wheel cursors.
 
@@ -288,23 +310,9 @@ class RoadLookup:
 
     def frame(self, s_m: float) -> tuple[float, float, float, float]:
         """Centre line at route distance ``s_m``: ``(x, y, heading_rad, curvature_1pm)``
-        (for a path-following controller and its preview). Plain floats."""
-        G = self.G
-        n, _, h, ih, length, _, _, _, _ = G[0]
-        last = int(n) - 2
-        i = int(s_m * ih)
-        i = 0 if i < 0 else (last if i > last else i)
-        px, py, c, sn, _, _, _, _, k0 = G[1 + i]
-        t = s_m - i * h
-        if s_m < 0.0 or s_m > length:
-            if s_m > length:
-                px, py, c, sn, _, _, _, _, _ = G[2 + last]
-                t = s_m - length
-            return px + c * t, py + sn * t, math.atan2(sn, c), 0.0
-        k1 = G[2 + i][8]
-        th = math.atan2(sn, c) + k0 * t + (k1 - k0) * t * t / (2 * h)
-        return (px + c * t - sn * k0 * t * t / 2.0, py + sn * t + c * k0 * t * t / 2.0,
-                th, k0 + (k1 - k0) * t / h)
+        (for a path-following controller and its preview). Plain floats
+        (:func:`route_frame`)."""
+        return route_frame(self.G, s_m)
 
     def query_many(self, x, y, s_hint=0.0):
         """Vectorised convenience (not for the hot path): arrays ``(z, nx, ny, nz, s, l)`` for
