@@ -1,4 +1,4 @@
-"""Half-car against multibody: three models on one cycle, side by side.
+"""The ladder of vehicle models on one cycle, side by side, each with its cost.
 
 1. ``halfcar_paper``: the paper's half-car (Table 3: axle rates 2 k, damping 2 c, the whole
    vehicle's mass, pitch inertia and CG height).
@@ -10,12 +10,18 @@
    in series with the tyre's radial stiffness, ``k = k_w k_t / (k_w + k_t)`` (the half-car
    has no tyre of its own); per-wheel damping = damper rate times the damper motion ratio
    squared, ``c = c_d MR_d^2`` (kinematic motion ratio).
-3. ``multibody``: the MuJoCo SUV with the tyre forces in the loop.
+3. ``kcmap``: the K&C-map vehicle (:mod:`mjroll.kcmap`): a rigid body on four wheels whose
+   suspension is the multibody car's maps, measured on its K&C rig (the same tyre element,
+   driver, thermal model and audit).
+4. ``multibody``: the MuJoCo SUV with the tyre forces in the loop.
 
-For each half-car the distance from the full model: RMS difference of the front and rear
-axle loads, of pitch and heave (on the multibody's time grid), and the rolling-loss
-difference relative to the multibody's. Written as ``comparison.csv`` (one row per model),
-``comparison.json`` and ``comparison.png``.
+For each reduction the distance from the full model: RMS difference of the front and rear
+axle loads, of every wheel's load (relative to its static load), of the toe of every wheel,
+of pitch and heave (on the multibody's time grid), and the rolling-loss difference relative
+to the multibody's; and its cost: the run's wall time and its ratio to the multibody run's
+(the maps' derivation or cache read before the K&C-map run is reported apart,
+``kcmap_maps_s``). Written as ``comparison.csv`` (one row per model), ``comparison.json``
+and ``comparison.png``.
 """
 
 from __future__ import annotations
@@ -31,8 +37,11 @@ from mjroll.output import save_figure, write_csv, write_json
 MODEL_LABELS = {
     "halfcar_paper": "half-car, paper Table 3",
     "halfcar_reduced": "half-car reduced from the multibody model",
+    "kcmap": "K&C-map vehicle (the multibody car's maps)",
     "multibody": "multibody (MuJoCo)",
 }
+#: the ladder, from the cheapest reduction to the full model
+LADDER = tuple(MODEL_LABELS)
 
 
 def multibody_mass_properties(model, data) -> dict:
@@ -112,32 +121,39 @@ def _rms(a) -> float:
 
 def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=None,
             options: dict | None = None, thermal=None) -> dict:
-    """Run the three models on ``cycle`` (the same tyre ``thermal`` conditions for all, see
-    :func:`mjroll.run.run_cycle`); returns ``{"rows": [...], "series": {...},
+    """Run the ladder (:data:`LADDER`) on ``cycle`` (the same tyre ``thermal`` conditions for
+    all, see :func:`mjroll.run.run_cycle`); returns ``{"rows": [...], "series": {...},
     "reduction": {...}, "cycle": name}`` (SI units)."""
+    import time
+
+    from mjroll.kcmap.maps import vehicle_maps
     from mjroll.run import resolve_cycle, run_cycle
-    from mjroll.vehicle import load_vehicle
+    from mjroll.vehicle import Alignment, load_vehicle
 
     cyc = resolve_cycle(cycle)
     veh = load_vehicle(vehicle)
     opts = dict(options or {})
     reduced, derivation = reduced_halfcar_vehicle(veh, opts.get("suspension"))
+    t_maps = time.perf_counter()
+    vehicle_maps(veh, opts.get("suspension"), Alignment.coerce(alignment))
+    t_maps = time.perf_counter() - t_maps
     # the half-cars take a fraction of a second: the progress callback is the multibody's
     quick = {k: v for k, v in opts.items() if k != "progress"}
+    common = dict(tyre_model=tyre_model, alignment=alignment, thermal=thermal)
     runs = {
-        "halfcar_paper": run_cycle(cyc, "halfcar", vehicle=veh, tyre_model=tyre_model,
-                                   alignment=alignment, options=quick, thermal=thermal),
-        "halfcar_reduced": run_cycle(cyc, "halfcar", vehicle=reduced, tyre_model=tyre_model,
-                                     alignment=alignment, options=quick, thermal=thermal),
-        "multibody": run_cycle(cyc, "multibody", vehicle=veh, tyre_model=tyre_model,
-                               alignment=alignment, options=opts, thermal=thermal),
+        "halfcar_paper": run_cycle(cyc, "halfcar", vehicle=veh, options=quick, **common),
+        "halfcar_reduced": run_cycle(cyc, "halfcar", vehicle=reduced, options=quick, **common),
+        "kcmap": run_cycle(cyc, "kcmap", vehicle=veh, options=quick, **common),
+        "multibody": run_cycle(cyc, "multibody", vehicle=veh, options=opts, **common),
     }
     mb = runs["multibody"].timeseries
     t = mb["time_s"].to_numpy()
     ref_front, ref_rear = _axle_loads(mb)
     ref = {"pitch_rad": mb["pitch_rad"].to_numpy(), "heave_m": mb["heave_m"].to_numpy(),
            "fz_front_N": ref_front, "fz_rear_N": ref_rear}
+    static = veh.static_wheel_loads_N()
     loss_mb = runs["multibody"].summary["rolling_loss_J"]
+    wall_mb = runs["multibody"].summary["wall_time_s"]
     rows = []
     series = {"time_s": t}
     for key, res in runs.items():
@@ -149,6 +165,13 @@ def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=Non
         on_t = {k: np.interp(t, tt, v) for k, v in q.items()}
         for k, v in on_t.items():
             series[f"{k.rsplit('_', 1)[0]}_{key}_{k.rsplit('_', 1)[1]}"] = v
+        wheel_rms, toe_rms = [], []
+        for c in ("FL", "FR", "RL", "RR"):
+            fz = np.interp(t, tt, ts[f"fz_{c}_N"].to_numpy())
+            wheel_rms.append(_rms(fz - mb[f"fz_{c}_N"].to_numpy()) / static[c])
+            toe = np.interp(t, tt, ts[f"toe_{c}_deg"].to_numpy())
+            toe_rms.append(_rms(toe - mb[f"toe_{c}_deg"].to_numpy()))
+            series[f"toe_{c}_{key}_deg"] = toe
         s = res.summary
         loss = s["rolling_loss_J"]
         rows.append({
@@ -160,11 +183,15 @@ def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=Non
             "rolling_loss_rel_diff_to_multibody": (loss - loss_mb) / loss_mb if loss_mb else 0.0,
             "rms_front_axle_load_diff_N": _rms(on_t["fz_front_N"] - ref["fz_front_N"]),
             "rms_rear_axle_load_diff_N": _rms(on_t["fz_rear_N"] - ref["fz_rear_N"]),
+            "rms_wheel_load_diff_max_rel": float(max(wheel_rms)),
+            "rms_toe_diff_max_deg": float(max(toe_rms)),
             "rms_pitch_diff_rad": _rms(on_t["pitch_rad"] - ref["pitch_rad"]),
             "rms_heave_diff_m": _rms(on_t["heave_m"] - ref["heave_m"]),
             "pitch_max_abs_rad": float(np.max(np.abs(q["pitch_rad"]))),
             "heave_max_abs_m": float(np.max(np.abs(q["heave_m"]))),
             "front_axle_load_range_N": float(front.max() - front.min()),
+            "wall_time_s": float(s["wall_time_s"]),
+            "cost_rel_to_multibody": float(s["wall_time_s"]) / wall_mb if wall_mb else 0.0,
         })
     # cumulative rolling loss, for the figure
     for key, res in runs.items():
@@ -174,15 +201,16 @@ def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=Non
         cum = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(tt))])
         series[f"rolling_loss_{key}_J"] = np.interp(t, tt, cum)
     return {"cycle": cyc.name, "rows": rows, "series": series, "reduction": derivation,
+            "kcmap_maps_s": t_maps, "kcmap_key": runs["kcmap"].summary.get("kcmap_key"),
             "multibody_summary": {k: v for k, v in runs["multibody"].summary.items()
                                   if isinstance(v, (int, float, str))}}
 
 
 def comparison_figure(result: dict):
-    """Pitch, heave and axle loads of the three models, then what the eye cannot separate
-    on those scales: the half-cars' front axle load minus the multibody's, the reduced
-    half-car minus the paper's, and the cumulative rolling loss minus the multibody's (the
-    three loss curves coincide within a few 0.01 %)."""
+    """Pitch, heave and axle loads of the ladder's models, then what the eye cannot
+    separate on those scales: each reduction's front axle load, toe (front and rear left
+    wheel) and cumulative rolling loss minus the multibody's (the loss curves coincide
+    within a few 0.01 %)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -199,6 +227,7 @@ def comparison_figure(result: dict):
     # stay visible where they coincide
     styles = {"halfcar_paper": {"color": "C0", "ls": "-", "lw": 2.6, "alpha": 0.45},
               "halfcar_reduced": {"color": "C1", "ls": "--", "lw": 1.0},
+              "kcmap": {"color": "C2", "ls": "-.", "lw": 1.0},
               "multibody": {"color": "k", "ls": "-", "lw": 0.8}}
     for ax, (pat, scale, label) in zip(axes, panels):
         for key, style in styles.items():
@@ -207,35 +236,41 @@ def comparison_figure(result: dict):
                 ax.plot(t, s[name] * scale, label=MODEL_LABELS[key], **style)
         ax.set_ylabel(label)
     axes[0].legend(loc="best", fontsize=8)
-    half = ("halfcar_paper", "halfcar_reduced")
+    half = tuple(k for k in ("halfcar_paper", "halfcar_reduced", "kcmap")
+                 if f"fz_front_{k}_N" in s)
     for key in half:
         axes[4].plot(t, s[f"fz_front_{key}_N"] - s["fz_front_multibody_N"],
                      label=MODEL_LABELS[key], **styles[key])
         axes[6].plot(t, s[f"rolling_loss_{key}_J"] - s["rolling_loss_multibody_J"],
                      label=MODEL_LABELS[key], **styles[key])
     axes[4].set_ylabel("front axle load\nminus multibody [N]")
-    axes[5].plot(t, s["fz_front_halfcar_reduced_N"] - s["fz_front_halfcar_paper_N"],
-                 color="C1", lw=0.8, label="front axle load [N]")
-    twin = axes[5].twinx()
-    twin.plot(t, (s["pitch_halfcar_reduced_rad"] - s["pitch_halfcar_paper_rad"])
-              * math.degrees(1.0), color="C2", lw=0.8)
-    twin.set_ylabel("pitch [deg]", color="C2")
-    axes[5].set_ylabel("reduced minus paper\nhalf-car: load [N]", color="C1")
+    axes[4].legend(loc="best", fontsize=8)
+    for key in half:
+        for c, ls in (("FL", "-"), ("RL", ":")):
+            name = f"toe_{c}_{key}_deg"
+            if name in s:
+                st = dict(styles[key], ls=ls)
+                axes[5].plot(t, s[name] - s[f"toe_{c}_multibody_deg"],
+                             label=f"{MODEL_LABELS[key]}, {c}", **st)
+    axes[5].set_ylabel("toe minus\nmultibody [deg]")
+    axes[5].legend(loc="best", fontsize=7, ncol=2)
     axes[6].set_ylabel("cumulative rolling loss\nminus multibody [J]")
     loss_mb = s["rolling_loss_multibody_J"]
     total = float(loss_mb[-1]) if loss_mb.size else 0.0
     if total:
         rel = ", ".join(f"{(float(s[f'rolling_loss_{k}_J'][-1]) - total) / total:+.4%}"
                         for k in half)
-        axes[6].set_title(f"cycle total: multibody {total / 1e3:.2f} kJ; half-car paper, "
-                          f"reduced {rel}", fontsize=9)
+        names = ", ".join({"halfcar_paper": "half-car paper", "halfcar_reduced": "reduced",
+                           "kcmap": "K&C map"}[k] for k in half)
+        axes[6].set_title(f"cycle total: multibody {total / 1e3:.2f} kJ; {names} {rel}",
+                          fontsize=9)
     axes[6].legend(loc="best", fontsize=8)
     for ax in axes[4:]:
         ax.axhline(0.0, color="0.5", lw=0.5)
     for ax in axes:
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("time [s]")
-    fig.suptitle(f"{result['cycle']}: half-car against multibody")
+    fig.suptitle(f"{result['cycle']}: the ladder of vehicle models against the multibody car")
     fig.tight_layout()
     return fig
 
@@ -253,5 +288,7 @@ def write_comparison(result: dict, out_dir) -> list[Path]:
     plt.close(fig)
     write_json(paths[2], {"cycle": result["cycle"], "models": result["rows"],
                           "reduced_halfcar": result["reduction"],
+                          "kcmap_key": result.get("kcmap_key"),
+                          "kcmap_maps_s": result.get("kcmap_maps_s"),
                           "multibody": result["multibody_summary"]})
     return paths

@@ -41,7 +41,7 @@ from mjroll.resources import cache_root
 
 #: Modules (relative to the package) that hold kernels; their sources key the disk cache.
 KERNEL_SOURCES = ("compiled.py", "driver.py", "tyre/fast_kernel.py", "road/lookup.py",
-                  "multibody/tyre_element.py", "multibody/stepper.py")
+                  "multibody/tyre_element.py", "multibody/stepper.py", "kcmap/kernels.py")
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -146,6 +146,35 @@ def kernel(fn=None, *, inline: bool = False, entry: bool = False):
                          inline="always" if inline else "never",
                          no_cpython_wrapper=not entry, no_cfunc_wrapper=True)
         _KERNELS[fn] = got
+    return got
+
+
+_CLONES: dict = {}
+
+
+def kernel_calling(fn, *, inline: bool = False, entry: bool = False, **callees):
+    """``fn`` as :func:`kernel`, with the plain Python functions it calls by the global
+    names ``callees`` compiled too (as kernels): one source for a function that Python
+    calls as it is, its callees plain (a multibody controller between the steps, say),
+    and that compiled code calls compiled (the same law inside a compiled step). The
+    compiled function is ``fn``'s own code object with those globals bound to kernels."""
+    if INTERPRETED:
+        return fn
+    key = (fn, tuple(sorted((k, v) for k, v in callees.items())), inline, entry)
+    got = _CLONES.get(key)
+    if got is None:
+        import types
+
+        g = dict(fn.__globals__)
+        for name, f in callees.items():
+            g[name] = kernel(f)
+        clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__,
+                                   fn.__closure__)
+        clone.__qualname__ = fn.__qualname__
+        clone.__module__ = fn.__module__
+        clone.__doc__ = fn.__doc__
+        got = kernel(clone, inline=inline, entry=entry)
+        _CLONES[key] = got
     return got
 
 

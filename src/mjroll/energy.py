@@ -141,16 +141,21 @@ def energy_balance(works: dict, d_kinetic_J: float, d_potential_J: float) -> dic
 class EnergyAudit:
     """Energies at the start of the audited interval; :meth:`finish` closes the balance."""
 
-    def __init__(self, model, data, tyres, spin_dofs):
+    def __init__(self, model, data, tyres, spin_dofs, stored=None):
         self.model = model
         self.data = data
         self.tyres = tyres
+        # a vehicle's springs outside MuJoCo's (mjroll.kcmap's maps): their energy is
+        # potential energy beside mj_energyPos's
+        self.stored = stored or (lambda: 0.0)
         self.ke0, self.pe0 = mechanical_energy_J(model, data)
+        self.pe0 += self.stored()
         self.grav0 = gravity_energy_J(model, data)
         self.tyre0 = tyres.stored_energy_J()
 
     def finish(self, works: dict) -> dict:
         ke1, pe1 = mechanical_energy_J(self.model, self.data)
+        pe1 += self.stored()
         out = energy_balance(works, ke1 - self.ke0, pe1 - self.pe0)
         grav = gravity_energy_J(self.model, self.data) - self.grav0
         out["gravity_potential_change_J"] = grav

@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 
 from mjroll import __version__, sweep
+from mjroll.multibody.alignment_figure import DYNAMIC_ALIGNMENT_MODELS
 
 PAPER_CYCLES = ("nedc", "ftp75", "hwfet")
 PAPER_MODELS = ("halfcar", "multibody")
@@ -598,13 +599,13 @@ def write_figures(out: Path, sweep_dir: Path, specs: list[sweep.RunSpec],
             continue
         sub = fig_dir / f"{spec.model}_{_cycle_key(spec.cycle)}"
         written += [str(p) for p in run_figures(result, sub)]
-        if spec.model == "multibody" and _cycle_key(spec.cycle) == "nedc":
-            path = fig_dir / "fig03_dynamic_alignment_multibody_nedc.png"
+        if spec.model in DYNAMIC_ALIGNMENT_MODELS and _cycle_key(spec.cycle) == "nedc":
+            path = fig_dir / f"fig03_dynamic_alignment_{spec.model}_nedc.png"
             save_figure(path, fig03_dynamic_alignment(result))
             written.append(str(path))
-    if "multibody" not in models:
-        missing.append("Fig. 3 (dynamic toe and camber): needs the multibody model, which "
-                       "this installation does not register; the half-car has static "
+    if not any(m in DYNAMIC_ALIGNMENT_MODELS for m in models):
+        missing.append("Fig. 3 (dynamic toe and camber): needs a model with a suspension "
+                       f"({' or '.join(DYNAMIC_ALIGNMENT_MODELS)}); the half-car has static "
                        "alignment by construction")
     written += write_sweep_figures(results, sweep_dir, fig_dir)
     return written, missing
@@ -673,6 +674,10 @@ def render_report(findings: list[Finding], models: list[str], meta: dict,
         "With static toe and camber its tyres' side forces deflect the bushings, so the "
         "rolling toe exceeds the static setting (docs/findings.md); the rigid-joint variant "
         "(`--suspension rigid`) shows what the compliance adds."),
+        ("- The K&C-map vehicle (`--model kcmap`, docs/kcmap.md) is a rigid body on four "
+        "wheels whose suspension is the multibody car's kinematics and compliance as maps "
+        "measured on that rig; it leaves out the linkages' inertia, the bushings' dynamics "
+        "and the large-travel couplings."),
         ("- The paper's Fig. 15 is read here two ways (against the alignment-free run, and "
         "against the conventional approach); both are drawn."),
         "",
@@ -696,18 +701,28 @@ def render_report(findings: list[Finding], models: list[str], meta: dict,
 def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int | None = None,
                scheduler: str | None = None,
                progress: Callable[[int, int, int], None] | None = None,
-               log: Callable[[str], None] | None = None, force: bool = False) -> dict:
-    """Run the study into ``out_dir/sweep``, write figures and ``out_dir/REPORT.md``.
+               log: Callable[[str], None] | None = None, force: bool = False,
+               models: list[str] | None = None) -> dict:
+    """Run the study into ``out_dir/sweep``, write figures and ``out_dir/REPORT.md``, with
+    the vehicle models ``models`` (default :data:`PAPER_MODELS`; e.g. the K&C-map vehicle,
+    ``kcmap``, in place of the multibody car).
 
     Returns a dict: report path, figures, findings (model -> verdict), counts.
     """
+    from mjroll.errors import InputError
     from mjroll.output import transaction
 
     t0 = time.perf_counter()
     out = Path(out_dir)
     known = sweep.available_models()
-    models = [m for m in PAPER_MODELS if m in known]
-    absent = [m for m in PAPER_MODELS if m not in known]
+    wanted = [str(m).lower() for m in (models or PAPER_MODELS)]
+    for m in wanted:
+        if m not in known or m == "conventional":
+            raise InputError(f"unknown vehicle model {m!r} for the paper's study (known: "
+                             f"{', '.join(k for k in known if k != 'conventional')})",
+                             source="--model")
+    models = [m for m in wanted if m in known]
+    absent: list[str] = []   # every model asked for is registered (checked above)
     specs = paper_specs(models, quick=quick)
     cold_specs = cold_start_specs(models, quick=quick)
     sweep_dir = out / "sweep"

@@ -53,6 +53,7 @@ MODELS: dict[str, str] = {
     "conventional": "mjroll.run:simulate_conventional",
     "halfcar": "mjroll.halfcar:simulate",
     "multibody": "mjroll.multibody.sim:simulate",
+    "kcmap": "mjroll.kcmap.sim:simulate",
 }
 # The project's main job: the multibody car, whose toe, camber and loads come from its linkages.
 DEFAULT_MODEL = "multibody"

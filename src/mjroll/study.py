@@ -1,6 +1,6 @@
 """Studies beyond the certification cycles: one speed trace over different roads.
 
-:func:`route_study` drives the multibody SUV with one speed trace (a route's own driver
+:func:`route_study` drives the multibody SUV (or the K&C-map vehicle) with one speed trace (a route's own driver
 profile: speed limits and a comfort lateral acceleration, :func:`mjroll.road.route.route_cycle`)
 over the cases of :func:`route_cases`:
 
@@ -96,7 +96,7 @@ def roughness_fit(iri_m_per_km, change_pct) -> float:
 
 
 def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
-                vehicle=None, progress=None) -> dict:
+                vehicle=None, progress=None, model: str = "multibody") -> dict:
     """Run the study (module docstring) and return its figures.
 
     Parameters
@@ -108,6 +108,8 @@ def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
     seed : the seed of the ISO 8608 surfaces.
     vehicle : TOML path, Vehicle or None (the paper's SUV); aero drag is switched on.
     progress : ``progress(fraction)`` over the whole study, or None.
+    model : the vehicle model that drives the roads: ``"multibody"`` (default) or
+        ``"kcmap"`` (the K&C-map vehicle; any registered model that drives curves).
 
     Returns a dict: ``trace`` (name, duration, distance), ``cases`` (name -> figures, kJ),
     ``roughness`` (per class: IRI, drive-work change, the tyres' and dampers' share, the
@@ -129,7 +131,7 @@ def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
         opts = {} if rt is None else {"route": rt}
         if progress is not None:
             opts["progress"] = (lambda f, i=i: progress((i + f) / len(cases)))
-        s = run_cycle(cyc, "multibody", vehicle=veh, options=opts, thermal="warm").summary
+        s = run_cycle(cyc, model, vehicle=veh, options=opts, thermal="warm").summary
         m = s["energy_by_mechanism_J"]
         iri = None
         if rt is not None and rt.surface is not None:
@@ -162,7 +164,8 @@ def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
         "route": {"name": base_route.name, "source": base_route.source,
                   "length_m": base_route.length_m},
         "seed": seed,
-        "vehicle": "multibody SUV, aero on, tyres warm (ISO 28580 state)",
+        "vehicle": f"{model} SUV, aero on, tyres warm (ISO 28580 state)",
+        "model": model,
         "cases": rows,
         "roughness": {
             "classes": per_class,
@@ -203,7 +206,8 @@ def study_figure(result: dict):
     ax1.set_ylabel("drive work by mechanism [kJ]")
     tr = result["trace"]
     ax1.set_title(f"{result['route']['name']}: {tr['distance_m'] / 1e3:.1f} km, "
-                  f"{tr['duration_s']:.0f} s (multibody SUV, aero on, warm tyres)")
+                  f"{tr['duration_s']:.0f} s ({result.get('model', 'multibody')} SUV, aero on, "
+                  "warm tyres)")
     ax1.legend(fontsize=8, ncol=2)
     ax1.grid(axis="y", alpha=0.3)
     r = result["roughness"]

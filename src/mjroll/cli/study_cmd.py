@@ -19,8 +19,8 @@ def register(sub) -> None:
     ssub.required = True
     r = ssub.add_parser(
         "routes", help="one speed trace on flat, curved, graded and ISO 8608 A-C roads",
-        description="Drive the multibody SUV (aero on, warm tyres) with the route's driver "
-        "profile over: the flat straight road, a straight smooth route (a check: the flat "
+        description="Drive the multibody SUV (or --model kcmap, the K&C-map vehicle; aero on, "
+        "warm tyres) with the route's driver profile over: the flat straight road, a straight smooth route (a check: the flat "
         "road's figures), the route's curves only, the route as it is, and ISO 8608 classes "
         "A, B and C on the straight route. Writes routes.csv (one row per case: rolling "
         "loss against the conventional approach, the drive work by mechanism, IRI), "
@@ -34,6 +34,9 @@ def register(sub) -> None:
                    help="study only the route's first M metres (default: all of it)")
     r.add_argument("--seed", type=int, default=1, help="seed of the ISO 8608 surfaces (default 1)")
     r.add_argument("--vehicle", metavar="FILE", help="vehicle TOML file (default: built-in SUV)")
+    r.add_argument("--model", choices=("multibody", "kcmap"), default="multibody",
+                   help="the vehicle model (default multibody; kcmap: the K&C-map vehicle, "
+                   "docs/kcmap.md)")
     r.add_argument("--out", metavar="DIR", help="output directory (default runs/study_routes)")
     r.add_argument("--json", action="store_true", help="print the study's figures as JSON only")
     r.add_argument("--quiet", action="store_true", help="no progress output")
@@ -45,9 +48,9 @@ def run_routes(args) -> int:
     from mjroll.study import MECHANISMS_SHOWN, route_study, write_route_study
 
     out = out_dir(args.out, Path("runs") / "study_routes")
-    progress = make_progress(args, f"study routes ({args.route})")
+    progress = make_progress(args, f"study routes ({args.route}, {args.model})")
     result = route_study(args.route, length_m=args.length_m, seed=args.seed,
-                         vehicle=args.vehicle, progress=progress)
+                         vehicle=args.vehicle, progress=progress, model=args.model)
     if progress is not None:
         progress.done()
     with transaction():

@@ -65,19 +65,26 @@ def dynamic_alignment_figure(timeseries, title: str = ""):
     return fig
 
 
+#: the vehicle models whose toe and camber come from a suspension (the multibody car's
+#: linkages, or its K&C maps): the others' are static by construction
+DYNAMIC_ALIGNMENT_MODELS = ("multibody", "kcmap")
+
+
 def write_dynamic_alignment_figure(result, out_dir) -> list[Path]:
-    """``fig03_dynamic_alignment.png`` of a multibody :class:`mjroll.run.RunResult` in
-    ``out_dir``; nothing for another model (its toe and camber are static)."""
+    """``fig03_dynamic_alignment.png`` of a :class:`mjroll.run.RunResult` of a model of
+    :data:`DYNAMIC_ALIGNMENT_MODELS` in ``out_dir``; nothing for another model (its toe and
+    camber are static)."""
     import matplotlib.pyplot as plt
 
     from mjroll.output import save_figure
 
-    if result.summary.get("model") != "multibody":
+    model = result.summary.get("model")
+    if model not in DYNAMIC_ALIGNMENT_MODELS:
         return []
     path = Path(out_dir) / "fig03_dynamic_alignment.png"
     fig = dynamic_alignment_figure(result.timeseries,
                                    f"{result.summary.get('cycle', '')}: dynamic toe and camber "
-                                   "(multibody)")
+                                   f"({model})")
     save_figure(path, fig)
     plt.close(fig)
     return [path]

@@ -265,7 +265,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                    options: SimOptions | None = None, progress=None,
                    frame_sampler=None, tyre_table=None, driver=None,
                    thermal=None, steering=None, road=None,
-                   road_start_s_m: float = 0.0) -> MultibodyRun:
+                   road_start_s_m: float = 0.0, plant=None) -> MultibodyRun:
     """Drive ``model`` through ``cycle`` (anything with ``time_s``/``speed_mps``, or a
     :class:`mjroll.driver.Trace`) with the tyre fast path ``tyre_fast`` at every wheel
     (the EBM's ``fast()`` carries its table: the element then evaluates it compiled;
@@ -293,7 +293,11 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     its design pose turned onto the road's grade and bank there) before it settles, and the
     tyre elements take the road under each wheel from the route at every step (grade, bank
     and the enveloped roughness); the driver's feedforward carries the grade under the car.
-    Returns a :class:`MultibodyRun`.
+    ``plant``: another vehicle on ``model`` and ``data`` (the K&C-map vehicle,
+    :mod:`mjroll.kcmap`) with ``frames(model, data)`` (the arrays its tyre elements read in
+    place of ``data``'s, or None) and ``stepper(model, data, tyres, **kw)`` (a
+    :class:`mjroll.multibody.stepper.Stepper` that steps it); None: ``model`` is the
+    multibody car and MuJoCo steps it. Returns a :class:`MultibodyRun`.
     """
     opt = options or SimOptions()
     saved_opt = (float(model.opt.timestep), int(model.opt.integrator),
@@ -315,7 +319,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
                                        | mujoco.mjtDisableBit.mjDSBL_ISLAND)
         return _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt,
                          progress, frame_sampler, tyre_table, driver, thermal, steering,
-                         road, road_start_s_m)
+                         road, road_start_s_m, plant)
     finally:
         (model.opt.timestep, model.opt.integrator, model.opt.disableflags,
          model.opt.tolerance, model.opt.solver) = saved_opt
@@ -323,7 +327,7 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
 
 def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, progress,
               frame_sampler, tyre_table, driver, thermal=None, steering=None, road_lookup=None,
-              road_start_s_m=0.0):
+              road_start_s_m=0.0, plant=None):
     from mjroll.multibody.stepper import CAR_COLUMNS, NCAR, NWHEEL, WHEEL_COLUMNS, Stepper
 
     dt = float(model.opt.timestep)
@@ -346,7 +350,8 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
         place_on_road(model, data, chassis, road_lookup, road_start_s_m, road)
         road_lookup.reset(road_start_s_m)
     tyres = TyreSet(model, data, wheels, chassis, tyre_fast, tyre_params, road_z_m=road,
-                    eval_every=opt.tyre_eval_every, tyre_table=tyre_table, road=road_lookup)
+                    eval_every=opt.tyre_eval_every, tyre_table=tyre_table, road=road_lookup,
+                    frames=plant.frames(model, data) if plant is not None else None)
     if driver is None:
         driver = Driver(trace, driver_params)
     drive_share = driver_params.drive_shares()
@@ -366,7 +371,8 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
     n_steps = int(round((t1 - t0) / dt))
     out_every = max(1, int(round(1.0 / (opt.output_rate_hz * dt))))
     n_out = n_steps // out_every + 1
-    stepper = Stepper(model, data, tyres, drive_share=drive_share[:n_w],
+    stepper = (Stepper if plant is None else plant.stepper)(
+                      model, data, tyres, drive_share=drive_share[:n_w],
                       brake_share=brake_share[:n_w], chassis=chassis, chassis_dof=da,
                       chassis_qadr=qa, drag_coeff_Ns2pm2=float(opt.drag_coeff_Ns2pm2),
                       rows=n_out, mode=opt.step_mode, driver=driver, t0_s=t0,
@@ -415,7 +421,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
                 stepper.advance(n_settle)
             _check_finite(data, t0)
             stepper.evaluate()           # this state's tyre outputs: the audit start
-            audit = EnergyAudit(model, data, tyres, spin_dof)
+            audit = EnergyAudit(model, data, tyres, spin_dof, stored=stepper.stored_energy_J)
             stepper.reset_sums()
             L.heave_z0[0] = _heave_reference(data, chassis, road_lookup, L)
             com_height = _com_height(model, data, chassis, road_lookup, road, L)
@@ -438,6 +444,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
             works = _works(tyres, L)
             # issue 12: the work the car does against the driver's hands on the wheel
             works["steering_work_J"] = -steering.hand_work_J if steering is not None else 0.0
+            works.update(stepper.extra_works())
             energy = audit.finish(works)
     finally:
         for name, value in saved.items():
@@ -466,6 +473,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
                 continue
             q, unit = col.rsplit("_", 1)
             series[f"{q}_{c}_{unit}"] = rec[:, NCAR + NWHEEL * i + k].copy()
+    series.update(stepper.series(rows, t0, out_every * dt))
     if road_lookup is not None:
         series.update(route_columns(road_lookup.route, series))
     sampled = np.abs(series["speed_mps"] - series["target_speed_mps"])
@@ -830,7 +838,7 @@ DEFAULT_TYRE_EVAL_EVERY = 4
 DEFAULT_STEERING_RATE_HZ = 50.0
 
 
-def simulate(cycle, vehicle, tyre, alignment, options=None):
+def simulate(cycle, vehicle, tyre, alignment, options=None, plant=None):
     """Multibody run of ``cycle`` (the model function registered as ``"multibody"`` in
     :data:`mjroll.run.MODELS`).
 
@@ -848,7 +856,11 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     ``route`` (issue 15: a :class:`mjroll.road.Route`, with its surface if any: the car
     drives it from ``route_start_s_m``, default 0, its tyres on the route's road, the path
     follower steering along its centre line; ``envelope``: the roughness's enveloping filter,
-    default ``"tandem"``). Returns a :class:`mjroll.timeseries.ModelResult`.
+    default ``"tandem"``). ``plant``: another vehicle driven by the same loop (the K&C-map
+    vehicle, :func:`mjroll.kcmap.sim.simulate`): its ``load(alignment, suspension)`` gives
+    the MuJoCo model that holds its state, ``steer_with(controller, rate_hz)`` takes the
+    lateral controller into its own step (see :func:`simulate_cycle`). Returns a
+    :class:`mjroll.timeseries.ModelResult`.
     """
     import pandas as pd
 
@@ -873,8 +885,11 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     _check_vehicle_matches_mjcf(vehicle)
     spec = getattr(vehicle, "suspension", None)
     suspension = options.get("suspension") or (spec.model if spec is not None else "compliant")
-    model, info = load_model(align, suspension=suspension,
-                             overrides=spec.overrides() if spec is not None else None)
+    if plant is None:
+        model, info = load_model(align, suspension=suspension,
+                                 overrides=spec.overrides() if spec is not None else None)
+    else:
+        model, info = plant.load(align, suspension)
     data = mujoco.MjData(model)
     mujoco.mj_forward(model, data)
     # the road lies one static loaded radius below the wheel centres of the design pose
@@ -941,13 +956,17 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
             controller = PathFollower(PathParams(
                 lat, rear_axle_m=hp.LR_M,
                 understeer_gradient_rad_per_mps2=UNDERSTEER_GRADIENT_RAD_PER_MPS2), lookup)
-        steering = Steering(controller, RackSteering(model, info))
+        if plant is None:
+            steering = Steering(controller, RackSteering(model, info))
+        else:
+            plant.steer_with(controller, so.steering_rate_hz)
     elif lookup is not None and abs(route.curvature_1pm).max() > 0.0:
         raise InputError("a route with curves needs the steering", source="steering")
     run = simulate_cycle(model, data, cycle, fast, driver_params=dp, tyre_params=tp,
                          options=so, progress=options.get("progress"), frame_sampler=sampler,
                          thermal=wheel_thermal, steering=steering, road=lookup,
-                         road_start_s_m=float(options.get("route_start_s_m", 0.0)))
+                         road_start_s_m=float(options.get("route_start_s_m", 0.0)),
+                         plant=plant)
     s = run.series
     t = s["time_s"]
     v = s["speed_mps"]

@@ -578,16 +578,24 @@ class Stepper:
                              f"{'set' if _c.INTERPRETED else 'unset'}")
         self.mode = mode
         self._mode = memoryview(L.mode)
-        if mode != "interpreted":
+        self._bind()
+        self._glue = tyres._glue
+        self._active = False
+
+    def _bind(self, extra: tuple = ()) -> None:
+        """The bindings of the compiled entries: (element, loop, table, driver) and the
+        ``extra`` bindings of a vehicle that steps itself; the memoryviews of the
+        interpreted kernels."""
+        L, tyres = self.arrays, self.tyres
+        if self.mode != "interpreted":
             self._binding = _c.bind(L)
             tb = tyres._table_binding if tyres.tyre_in_kernel else np.zeros(1, np.uint64)
-            self._top = _c.bind((tyres._binding, self._binding, tb, self.driver.binding))
+            self._top = _c.bind((tyres._binding, self._binding, tb, self.driver.binding)
+                                + tuple(extra))
             self.address = int(self._top.ctypes.data)
         else:
             self._views = _c.as_views(L)
             self._dviews = self.driver._views
-        self._glue = tyres._glue
-        self._active = False
 
     # -- context ------------------------------------------------------------------------
     def __enter__(self):
@@ -713,6 +721,20 @@ class Stepper:
             apply_command(self._views, *args)
         else:
             _entry_command(self.address, *args)
+
+    # -- what a vehicle that steps itself adds (the multibody car: nothing) ------------------
+    def stored_energy_J(self) -> float:
+        """Energy held by force elements outside MuJoCo's springs (the audit's potential
+        energy beside ``mj_energyPos``), J."""
+        return 0.0
+
+    def extra_works(self) -> dict:
+        """Work terms of the energy audit beside the loop's (``mjroll.energy``), J."""
+        return {}
+
+    def series(self, rows: int, t0_s: float, period_s: float) -> dict:
+        """Time-series columns beside the loop's, for its ``rows`` rows."""
+        return {}
 
     def reset_sums(self) -> None:
         """Zero every energy sum (tyres and loop): the start of the audited interval."""

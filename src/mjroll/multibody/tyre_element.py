@@ -828,7 +828,7 @@ class TyreSet:
 
     def __init__(self, model, data, wheels, chassis_body_id, fast, params=None,
                  road_z_m: float = 0.0, eval_every: int = 1, mirror: bool = True,
-                 tyre_table=None, road=None):
+                 tyre_table=None, road=None, frames=None):
         self.params = p = params or TyreElementParams()
         self.fast = fast
         self.eval_every = max(1, int(eval_every))
@@ -855,14 +855,19 @@ class TyreSet:
         # offset in the chassis frame decides; the hinge axis keeps its side of the car (a
         # wheel cannot yaw by 90 deg against the chassis), so whether it must be turned to
         # point left is decided once, here
+        # the arrays the element reads for the wheels: mjData's, or a vehicle's own frames
+        # (a vehicle that places its wheels itself, mjroll.kcmap)
+        geo = {k: getattr(data, k) for k in ("xanchor", "xaxis", "cvel", "xipos", "xmat",
+                                            "xfrc_applied", "subtree_com")}
+        geo.update(frames or {})
         cx = data.xpos[self.chassis]
         R = data.xmat[self.chassis]
         side, flip = [], []
         for j in self.spin_joint:
-            a = data.xanchor[j]
+            a = geo["xanchor"][j]
             dy = sum((a[k] - cx[k]) * R[3 * k + 1] for k in range(3))
             side.append(1.0 if dy >= 0.0 else -1.0)
-            s = data.xaxis[j]
+            s = geo["xaxis"][j]
             flip.append(1 if s[1] * R[0] - s[0] * R[3] < 0.0 else 0)
         com_at_anchor = [int(not model.body_ipos[b].any() and not model.jnt_pos[j].any())
                          for b, j in zip(self.wheel_body, self.spin_joint)]
@@ -873,8 +878,8 @@ class TyreSet:
         road_normal[:, 2] = 1.0
         ivec = lambda x: np.array(x, dtype=np.int64)  # noqa: E731
         self._arrays = ElementArrays(
-            xanchor=data.xanchor, xaxis=data.xaxis, cvel=data.cvel, xipos=data.xipos,
-            xmat=data.xmat, xfrc_applied=data.xfrc_applied, subtree_com=data.subtree_com,
+            xanchor=geo["xanchor"], xaxis=geo["xaxis"], cvel=geo["cvel"], xipos=geo["xipos"],
+            xmat=geo["xmat"], xfrc_applied=geo["xfrc_applied"], subtree_com=geo["subtree_com"],
             wheel_body=ivec(self.wheel_body), spin_joint=ivec(self.spin_joint), flip=ivec(flip),
             com_at_anchor=ivec(com_at_anchor), side=np.array(side), chassis=self.chassis,
             root=root, eval_every=self.eval_every, linear_lateral=int(self.linear_lateral),

@@ -1,0 +1,135 @@
+"""The K&C-map vehicle against the multibody car: accuracy on every run kind, and speed.
+
+For each case of ``--cases`` (default all three of docs/kcmap.md; ``mjroll.kcmap_validation``):
+
+  * ``ftp75``: FTP-75 with static toe 0.2 deg and camber -1 deg on both axles, the run's
+    default cold start: the rolling loss (target within 0.1 %), every wheel's toe (within
+    0.003 deg RMS) and load (within 1 % of its static load, RMS);
+  * ``rural``: ``mjroll run rural`` (curves, grades, bank; the route's driver profile): the
+    rolling loss (within 0.5 %) and the path following (the largest lateral offset at most
+    10 % above the multibody car's);
+  * ``iso-c``: ``mjroll run iso-c`` (the ISO 8608 class C example road): the drive work
+    (within 1 %);
+
+it runs the K&C-map vehicle and the multibody car with the same inputs, ``--repeat`` times
+(interleaved: the speed ratio is measured in one run, the best of the repeats by wall and
+CPU time), and prints one table (``--json``: one JSON object on stdout). ``--fresh-maps``
+first derives the maps in an empty cache folder and then reads them back in a fresh
+process (the cost of the first run of a vehicle, and of every other).
+
+    .venv/bin/python benchmarks/bench_kcmap.py [--cases ftp75,rural,iso-c] [--repeat 1]
+        [--fresh-maps] [--json]
+
+The machine is shared (2 cores): the ratios compare runs of one invocation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+from mjroll.kcmap_validation import MODELS, TARGETS, figures, run_pair, verdicts
+
+
+def log(msg):
+    print(msg, file=sys.stderr, flush=True)
+
+
+def fresh_maps() -> dict:
+    """Derive the default car's maps in an empty cache, then read them in a new process."""
+    code = ("import time; t = time.perf_counter()\n"
+            "from mjroll.kcmap import maps\n"
+            "from mjroll.vehicle import load_vehicle\n"
+            "import math\n"
+            "from mjroll.vehicle import Alignment\n"
+            "a = Alignment.from_deg(toe_front_deg=0.2, toe_rear_deg=0.2, camber_front_deg=-1.0,"
+            " camber_rear_deg=-1.0)\n"
+            "m = maps.vehicle_maps(load_vehicle(None), alignment=a)\n"
+            "print(time.perf_counter() - t, len(maps.DERIVED))\n")
+    out = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        env = dict(os.environ, MJROLL_CACHE_DIR=tmp)
+        for name in ("derive", "read"):
+            p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True,
+                               text=True, check=True)
+            wall, derived = p.stdout.split()
+            out[name] = {"wall_s": float(wall), "derived": int(derived)}
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--cases", default=",".join(TARGETS))
+    ap.add_argument("--repeat", type=int, default=1)
+    ap.add_argument("--fresh-maps", action="store_true")
+    ap.add_argument("--json", action="store_true")
+    args = ap.parse_args()
+    cases = [c.strip() for c in args.cases.split(",") if c.strip()]
+    bad = [c for c in cases if c not in TARGETS]
+    if bad:
+        print(f"--cases: unknown {', '.join(bad)} (known: {', '.join(TARGETS)})",
+              file=sys.stderr)
+        return 2
+    load = os.getloadavg() if hasattr(os, "getloadavg") else (float("nan"),) * 3
+    report = {"load_average": list(load), "cases": {}}
+    if args.fresh_maps:
+        log("maps: derive in an empty cache, then read them in a fresh process ...")
+        report["maps"] = fresh_maps()
+    for case in cases:
+        best = {m: {"wall": float("inf"), "cpu": float("inf")} for m in MODELS}
+        figs = None
+        for rep in range(args.repeat):
+            t = time.perf_counter()
+            runs = run_pair(case)
+            log(f"{case} [{rep + 1}/{args.repeat}]: {time.perf_counter() - t:.1f} s")
+            f = figures(runs["kcmap"], runs["multibody"])
+            figs = figs or f
+            for m in MODELS:
+                best[m]["wall"] = min(best[m]["wall"], f["wall_time_s"][m])
+                best[m]["cpu"] = min(best[m]["cpu"], f["cpu_time_s"][m])
+        figs["best_wall_time_s"] = {m: best[m]["wall"] for m in MODELS}
+        figs["best_cpu_time_s"] = {m: best[m]["cpu"] for m in MODELS}
+        figs["speed_ratio_wall_best"] = best["multibody"]["wall"] / best["kcmap"]["wall"]
+        figs["speed_ratio_cpu_best"] = best["multibody"]["cpu"] / best["kcmap"]["cpu"]
+        figs["verdicts"] = {k: {"value": v, "bound": b, "met": ok}
+                            for k, (v, b, ok) in verdicts(case, figs).items()}
+        report["cases"][case] = figs
+    if args.json:
+        print(json.dumps(report, indent=2, default=float))
+        return 0
+    print(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} (2 shared cores)")
+    if "maps" in report:
+        m = report["maps"]
+        print(f"maps: derived in {m['derive']['wall_s']:.1f} s (an empty cache), read in "
+              f"{m['read']['wall_s']:.2f} s by the next process (derived again: "
+              f"{m['read']['derived']})")
+    for case, f in report["cases"].items():
+        print(f"{case}: {TARGETS[case]['what']}")
+        print(f"  rolling loss kcmap {f['rolling_loss_J']['kcmap'] / 1e3:.2f} kJ, multibody "
+              f"{f['rolling_loss_J']['multibody'] / 1e3:.2f} kJ ({f['rolling_loss_rel']:+.4%});"
+              f" drive work {f['drive_work_rel']:+.4%}; toe RMS difference "
+              f"{f['toe_rms_deg']:.4f} deg; wheel load RMS {f['wheel_load_rms_rel']:.3%}")
+        if "lateral_offset_max_m" in f:
+            lo = f["lateral_offset_max_m"]
+            lr = f["lateral_offset_rms_m"]
+            print(f"  path: lateral offset max kcmap {lo['kcmap']:.3f} m, multibody "
+                  f"{lo['multibody']:.3f} m; rms {lr['kcmap']:.3f} / {lr['multibody']:.3f} m")
+        r = f["energy_residual_rel"]
+        print(f"  energy residual kcmap {r['kcmap']:.2e}, multibody {r['multibody']:.2e}")
+        w, c = f["best_wall_time_s"], f["best_cpu_time_s"]
+        print(f"  cost: wall {w['kcmap']:.2f} s against {w['multibody']:.2f} s "
+              f"(x{f['speed_ratio_wall_best']:.1f}); loop CPU {c['kcmap']:.2f} s against "
+              f"{c['multibody']:.2f} s (x{f['speed_ratio_cpu_best']:.1f})")
+        for k, v in f["verdicts"].items():
+            print(f"  {k:24s} {v['value']:+.5g}  bound {v['bound']:g}  "
+                  f"{'met' if v['met'] else 'NOT met'}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
