@@ -80,6 +80,17 @@ def main() -> int:
     if args.fresh_maps:
         log("maps: derive in an empty cache, then read them in a fresh process ...")
         report["maps"] = fresh_maps()
+    # the kernels compiled (or loaded from the disk cache) before any timed run: the
+    # ratios are of the steady state (--fresh-maps, and bench_multibody's --compile-cost,
+    # time the first run of a machine)
+    t = time.perf_counter()
+    import numpy as np
+
+    from mjroll.cycles import Cycle
+
+    run_pair("cycle", cycle=Cycle("warm-up", np.array([0.0, 1.0, 3.0, 4.0]),
+                                  np.array([0.0, 0.0, 3.0, 3.0])))
+    log(f"warm-up (kernels compiled or loaded): {time.perf_counter() - t:.1f} s")
     for case in cases:
         best = {m: {"wall": float("inf"), "cpu": float("inf")} for m in MODELS}
         figs = None

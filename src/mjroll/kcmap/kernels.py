@@ -143,6 +143,8 @@ class KcArrays(NamedTuple):
     # recording
     rec: FMat          # (rows, len(REC_COLUMNS))
     rec_row: IVec      # (1,)
+    mval: FMat         # (4, NQ) this step's map values per corner
+    mder: FMat         # (4, NQ) and their derivatives along the travel
 
 
 def kc_from_binding(b):
@@ -165,7 +167,7 @@ def kc_from_binding(b):
         dof_solimp=_c.f64m(b, 54), jnt_solref=_c.f64m(b, 55), jnt_solimp=_c.f64m(b, 56),
         invweight=_c.f64v(b, 57), steer_on=_c.i64v(b, 58), steer_every=_c.i64s(b, 59),
         sw_gain=_c.f64s(b, 60), hand_work=_c.f64v(b, 61), rec=_c.f64m(b, 62),
-        rec_row=_c.i64v(b, 63))
+        rec_row=_c.i64v(b, 63), mval=_c.f64m(b, 64), mder=_c.f64m(b, 65))
 
 
 if not _c.INTERPRETED:
@@ -234,7 +236,7 @@ def map_eval(K, c, z, r, q):
     return v0 + w * (v1 - v0), d0 + w * (d1 - d0)
 
 
-@kernel(inline=True)
+@kernel
 def spring_potential(K, c, z, r):
     """The potential of corner ``c``'s spring force at travel ``z`` and rack ``r``,
     ``U = -int_0^z Q_s dz`` (the exact integral of the cubics; the end's tangent beyond the
@@ -395,13 +397,25 @@ def wheel_frames(K, L):
         if z > K.zrange[1]:
             K.zrange[1] = z
         zdot = L.qvel[K.zd[i]]
-        dx, ddx = map_eval(K, i, z, rack, 0)
-        dy, ddy = map_eval(K, i, z, rack, 1)
-        f0, g0 = map_eval(K, i, z, rack, 2)
-        f1, g1 = map_eval(K, i, z, rack, 3)
-        f2, g2 = map_eval(K, i, z, rack, 4)
-        qs, _ = map_eval(K, i, z, rack, 5)
-        cw, _ = map_eval(K, i, z, rack, 6)
+        # the maps' quantities (map_eval's arithmetic, one inlined site: a short compile)
+        kl, wl = rack_weight(K, i, rack)
+        for q in range(NQ):
+            v0, d0 = map_line(K, i, kl, q, z)
+            v1, d1 = map_line(K, i, kl + 1, q, z)
+            K.mval[i, q] = v0 + wl * (v1 - v0)
+            K.mder[i, q] = d0 + wl * (d1 - d0)
+        dx = K.mval[i, 0]
+        ddx = K.mder[i, 0]
+        dy = K.mval[i, 1]
+        ddy = K.mder[i, 1]
+        f0 = K.mval[i, 2]
+        g0 = K.mder[i, 2]
+        f1 = K.mval[i, 3]
+        g1 = K.mder[i, 3]
+        f2 = K.mval[i, 4]
+        g2 = K.mder[i, 4]
+        qs = K.mval[i, 5]
+        cw = K.mval[i, 6]
         K.qs[i] = qs
         K.cw[i] = cw
         # the carrier: its rotation with the compliance's, the wheel's with the shim
@@ -481,7 +495,7 @@ def wheel_frames(K, L):
         L.qfrc_spring[K.zd[i]] = K.qs[i]
 
 
-@kernel(inline=True)
+@kernel
 def potential(K, L):
     """The energy held by the suspension's springs and bars in this state, J (the part of
     the potential energy MuJoCo's ``mj_energyPos`` does not see)."""
@@ -516,7 +530,7 @@ def steer(K, S, L, A):
         K.hand_work[0] += potential(K, L) - u0
 
 
-@kernel(inline=True)
+@kernel
 def steer_start(K, S, L, A):
     """The steering law's start from this pose (the line or the route to keep)."""
     qa = K.qa
@@ -781,10 +795,10 @@ def dynamics(K, L, A, dt):
                     tc = 2.0 * dt
                 dmax = K.dof_solimp[ti, 1]
                 imp = K.dof_solimp[ti, 0]
-                R = (1.0 - imp) / imp * rw
+                reg = (1.0 - imp) / imp * rw
                 aref = -2.0 / (dmax * tc) * v
                 old = P[i, 1]
-                new = old - (P[i, 0] - aref + R * old) / (aii + R)
+                new = old - (P[i, 0] - aref + reg * old) / (aii + reg)
                 if new > F:
                     new = F
                 elif new < -F:
@@ -812,11 +826,11 @@ def dynamics(K, L, A, dt):
                     dr = K.jnt_solref[jn, 1]
                     dmax = K.jnt_solimp[jn, 1]
                     imp = K.jnt_solimp[jn, 0]
-                    R = (1.0 - imp) / imp * rw
+                    reg = (1.0 - imp) / imp * rw
                     aref = (-2.0 / (dmax * tc) * (sg * v)
                             - imp * pos / (dmax * dmax * tc * tc * dr * dr))
                     old = P[i, 2]
-                    new = old - (sg * P[i, 0] - aref + R * old) / (aii + R)
+                    new = old - (sg * P[i, 0] - aref + reg * old) / (aii + reg)
                     if new < 0.0:
                         new = 0.0
                     dl = (new - old) * sg

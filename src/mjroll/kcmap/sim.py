@@ -164,7 +164,7 @@ class KcStepper(Stepper):
             steer_every=int(every),
             sw_gain=1.0 / (hp.STEERING_RATIO * steering_gain_rad_per_m()),
             hand_work=np.zeros(1), rec=np.zeros((max(1, rows), len(kk.REC_COLUMNS))),
-            rec_row=iv([0]))
+            rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)))
         self.S = S
         self.steer = steer_on
         self.maps = maps
