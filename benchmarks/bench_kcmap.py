@@ -17,8 +17,12 @@ CPU time), and prints one table (``--json``: one JSON object on stdout). ``--fre
 first derives the maps in an empty cache folder and then reads them back in a fresh
 process (the cost of the first run of a vehicle, and of every other).
 
+``--bitwise`` runs a short trace and a short curved route compiled and interpreted
+(``MJROLL_PURE_PYTHON=1``), each in a fresh process, and compares every series column and
+audit term (``--cases ""`` for that alone).
+
     .venv/bin/python benchmarks/bench_kcmap.py [--cases ftp75,rural,iso-c] [--repeat 1]
-        [--fresh-maps] [--json]
+        [--fresh-maps] [--bitwise] [--json]
 
 The machine is shared (2 cores): the ratios compare runs of one invocation.
 """
@@ -62,13 +66,85 @@ def fresh_maps() -> dict:
     return out
 
 
+def _probe(out_path: str) -> None:
+    """Every number of two short K&C-map runs, in the mode of this process: a trace with toe
+    and camber from a cold start, and a 150 m curved, graded, banked class B road (the path
+    follower's law inside the vehicle's step)."""
+    import math
+
+    import numpy as np
+
+    from mjroll import compiled
+    from mjroll.cycles import Cycle
+    from mjroll.road.roughness import roughness_for_route
+    from mjroll.road.route import route_from_rows
+    from mjroll.run import run_cycle, run_route
+
+    al = {"toe_front_rad": math.radians(0.2), "toe_rear_rad": math.radians(0.2),
+          "camber_front_rad": math.radians(-1.0), "camber_rear_rad": math.radians(-1.0)}
+    cyc = Cycle("probe", np.array([0.0, 1.0, 4.0, 6.0, 8.0, 9.0]),
+                np.array([0.0, 0.0, 6.0, 6.0, 0.0, 0.0]))
+    rt = route_from_rows("probe road", [0, 40, 70, 150],
+                         curvature_1pm=[0, 0, 1 / 60.0, 1 / 60.0], grade=[0, 0, 0.03, 0.03],
+                         bank=[0, 0, -0.04, -0.04])
+    rt = rt.with_surface(roughness_for_route(rt, "B", seed=2))
+    out = {}
+    runs = {"cycle": run_cycle(cyc, "kcmap", alignment=al, thermal="cold"),
+            "route": run_route(rt, "kcmap", speed_limit_kmh=30.0, thermal="off")}
+    for name, res in runs.items():
+        for col in res.timeseries.columns:
+            out[f"{name}_{col}"] = res.timeseries[col].to_numpy(dtype=float)
+        for k, v in res.summary["energy_audit_J"].items():
+            out[f"{name}_audit_{k}"] = np.array([v])
+        out[f"{name}_rolling_loss_J"] = np.array([res.summary["rolling_loss_J"]])
+    np.savez(out_path, **out)
+    print("interpreted" if compiled.INTERPRETED else "compiled")
+
+
+def bitwise() -> dict:
+    """The probe (:func:`_probe`) compiled and interpreted (``MJROLL_PURE_PYTHON=1``), each
+    in a fresh process: the columns and audit terms that differ (none, bit for bit)."""
+    import numpy as np
+
+    got = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for name in ("compiled", "interpreted"):
+            env = dict(os.environ)
+            env.pop("MJROLL_PURE_PYTHON", None)
+            if name == "interpreted":
+                env["MJROLL_PURE_PYTHON"] = "1"
+            path = os.path.join(tmp, f"{name}.npz")
+            t = time.perf_counter()
+            p = subprocess.run([sys.executable, __file__, "--probe-out", path], env=env,
+                               capture_output=True, text=True)
+            if p.returncode != 0 or p.stdout.strip() != name:
+                raise SystemExit(f"the {name} probe failed: {p.stderr.strip()[-2000:]}")
+            log(f"bitwise: {name} probe {time.perf_counter() - t:.1f} s")
+            with np.load(path) as z:
+                got[name] = {k: np.array(z[k]) for k in z.files}
+    a, b = got["compiled"], got["interpreted"]
+    differ = sorted(k for k in a.keys() | b.keys()
+                    if k not in a or k not in b or a[k].shape != b[k].shape
+                    or not np.array_equal(a[k], b[k]))
+    return {"quantities": len(a), "differ": differ,
+            "route_rolling_loss_J": float(a["route_rolling_loss_J"][0]),
+            "cycle_rolling_loss_J": float(a["cycle_rolling_loss_J"][0])}
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", default=",".join(TARGETS))
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--fresh-maps", action="store_true")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--bitwise", action="store_true",
+                    help="also run a short trace and route compiled and interpreted "
+                    "(MJROLL_PURE_PYTHON=1) and compare every number")
+    ap.add_argument("--probe-out", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.probe_out:
+        _probe(args.probe_out)
+        return 0
     cases = [c.strip() for c in args.cases.split(",") if c.strip()]
     bad = [c for c in cases if c not in TARGETS]
     if bad:
@@ -80,17 +156,20 @@ def main() -> int:
     if args.fresh_maps:
         log("maps: derive in an empty cache, then read them in a fresh process ...")
         report["maps"] = fresh_maps()
+    if args.bitwise:
+        report["bitwise"] = bitwise()
     # the kernels compiled (or loaded from the disk cache) before any timed run: the
     # ratios are of the steady state (--fresh-maps, and bench_multibody's --compile-cost,
     # time the first run of a machine)
-    t = time.perf_counter()
-    import numpy as np
+    if cases:
+        import numpy as np
 
-    from mjroll.cycles import Cycle
+        from mjroll.cycles import Cycle
 
-    run_pair("cycle", cycle=Cycle("warm-up", np.array([0.0, 1.0, 3.0, 4.0]),
-                                  np.array([0.0, 0.0, 3.0, 3.0])))
-    log(f"warm-up (kernels compiled or loaded): {time.perf_counter() - t:.1f} s")
+        t = time.perf_counter()
+        run_pair("cycle", cycle=Cycle("warm-up", np.array([0.0, 1.0, 3.0, 4.0]),
+                                      np.array([0.0, 0.0, 3.0, 3.0])))
+        log(f"warm-up (kernels compiled or loaded): {time.perf_counter() - t:.1f} s")
     for case in cases:
         best = {m: {"wall": float("inf"), "cpu": float("inf")} for m in MODELS}
         figs = None
@@ -119,6 +198,11 @@ def main() -> int:
         print(f"maps: derived in {m['derive']['wall_s']:.1f} s (an empty cache), read in "
               f"{m['read']['wall_s']:.2f} s by the next process (derived again: "
               f"{m['read']['derived']})")
+    if "bitwise" in report:
+        b = report["bitwise"]
+        print(f"bitwise: {b['quantities']} series and audit terms of a short trace and route, "
+              f"compiled against interpreted: {len(b['differ'])} differ"
+              + (f" ({', '.join(b['differ'][:8])})" if b["differ"] else " (bit for bit)"))
     for case, f in report["cases"].items():
         print(f"{case}: {TARGETS[case]['what']}")
         print(f"  rolling loss kcmap {f['rolling_loss_J']['kcmap'] / 1e3:.2f} kJ, multibody "

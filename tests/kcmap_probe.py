@@ -1,53 +1,62 @@
-"""Runs the K&C-map vehicle on a short trace and a short curved route and saves every
-number of both runs.
+"""Runs the K&C-map vehicle and the multibody car on a short trace (toe 0.2 deg, camber
+-1 deg, warm tyres) with the default SUV (through ``mjroll compare``'s ladder, the
+half-cars with them) and with a vehicle file, and saves the figures of both for
+``tests/test_kcmap.py``.
 
-``python tests/kcmap_probe.py OUT.npz``: in the mode of the process (compiled, or
-interpreted with ``MJROLL_PURE_PYTHON=1``); ``tests/test_kcmap.py`` compares the files of
-the two modes. The maps come from the cache the calling test filled.
+``python tests/kcmap_probe.py OUT.json [VEHICLE.toml]``, in the mode of the process: the
+test runs it with ``MJROLL_PURE_PYTHON=1`` (the kernels interpreted: the compiled K&C-map
+step takes minutes to compile on a cold cache, which the test budget has not;
+``benchmarks/bench_kcmap.py --bitwise`` shows the compiled step gives the same numbers bit
+for bit). The maps come from the cache the calling test filled.
 """
 
-import math
+import json
 import sys
 
 import numpy as np
 
 from mjroll import compiled
 from mjroll.cycles import Cycle
-from mjroll.road.roughness import roughness_for_route
-from mjroll.road.route import route_from_rows
-from mjroll.run import run_cycle, run_route
-
-TOE_CAMBER = {"toe_front_rad": math.radians(0.2), "toe_rear_rad": math.radians(0.2),
-              "camber_front_rad": math.radians(-1.0), "camber_rear_rad": math.radians(-1.0)}
+from mjroll.kcmap_validation import FTP_ALIGNMENT, figures
+from mjroll.run import run_cycle
 
 
 def trace() -> Cycle:
-    return Cycle("probe", np.array([0.0, 1.0, 4.0, 6.0, 8.0, 9.0]),
-                 np.array([0.0, 0.0, 6.0, 6.0, 0.0, 0.0]))
+    """Rest, 0 to 30 km/h in 4 s, 1 s at speed, a stop in 2 s, rest."""
+    return Cycle("probe", np.array([0.0, 0.5, 4.5, 5.5, 7.5, 8.0]),
+                 np.array([0.0, 0.0, 30.0, 30.0, 0.0, 0.0]) / 3.6)
 
 
-def route():
-    """A 150 m road of ISO 8608 class B: straight, a clothoid into a 60 m left curve, a
-    3 % climb, a bank."""
-    rt = route_from_rows("probe road", [0, 40, 70, 150],
-                         curvature_1pm=[0, 0, 1 / 60.0, 1 / 60.0], grade=[0, 0, 0.03, 0.03],
-                         bank=[0, 0, -0.04, -0.04])
-    return rt.with_surface(roughness_for_route(rt, "B", seed=2))
+def main(out_path: str, vehicle: str | None = None) -> None:
+    from mjroll.compare import compare
 
-
-def main(out_path: str) -> None:
-    out = {}
-    runs = {"cycle": run_cycle(trace(), "kcmap", alignment=TOE_CAMBER, thermal="cold"),
-            "route": run_route(route(), "kcmap", speed_limit_kmh=30.0, thermal="off")}
-    for name, res in runs.items():
-        for col in res.timeseries.columns:
-            out[f"{name}_{col}"] = res.timeseries[col].to_numpy(dtype=float)
-        for k, v in res.summary["energy_audit_J"].items():
-            out[f"{name}_audit_{k}"] = np.array([v])
-        out[f"{name}_rolling_loss_J"] = np.array([res.summary["rolling_loss_J"]])
-    np.savez(out_path, **out)
-    print("interpreted" if compiled.INTERPRETED else "compiled")
+    out = {"interpreted": compiled.INTERPRETED}
+    for name, veh in (("base", None), ("vehicle", vehicle)):
+        if name == "vehicle" and vehicle is None:
+            continue
+        if name == "base":
+            # the default car through mjroll compare's ladder (its rows for the test)
+            cmp = compare(trace(), alignment=FTP_ALIGNMENT, thermal="warm")
+            runs = cmp["runs"]
+            out["ladder"] = cmp["rows"]
+        else:
+            runs = {m: run_cycle(trace(), m, vehicle=veh, alignment=FTP_ALIGNMENT,
+                                 thermal="warm") for m in ("kcmap", "multibody")}
+        f = figures(runs["kcmap"], runs["multibody"])
+        s = runs["kcmap"].summary
+        ts = {m: runs[m].timeseries for m in runs}
+        out[name] = {
+            "figures": {k: v for k, v in f.items() if not k.startswith(("wall", "cpu",
+                                                                         "speed_ratio"))},
+            "kcmap_key": s["kcmap_key"], "model": s["model"],
+            "audit_J": s["energy_audit_J"],
+            "residual_rel": s["energy_balance_residual_rel"],
+            "toe_FL_range_deg": {m: float(np.ptp(ts[m]["toe_FL_deg"])) for m in ts},
+            "fz_FL_range_N": {m: float(np.ptp(ts[m]["fz_FL_N"])) for m in ts},
+        }
+    with open(out_path, "w") as fh:
+        json.dump(out, fh, default=float)
 
 
 if __name__ == "__main__":
-    main(sys.argv[1])
+    main(*sys.argv[1:])

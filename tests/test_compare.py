@@ -1,4 +1,6 @@
-"""mjroll compare: the three models on a short cycle, the reduction's derivation."""
+"""mjroll compare: the half-cars and the multibody model on a short cycle, the reduction's
+derivation (the ladder's K&C-map rung: tests/test_kcmap.py, interpreted: its compiled step
+takes minutes to compile on a cold cache)."""
 
 import json
 
@@ -10,6 +12,8 @@ import pytest
 from mjroll.cli import main
 from mjroll.compare import compare, multibody_mass_properties, reduced_halfcar_vehicle
 from mjroll.vehicle import load_vehicle
+
+HALF_AND_MB = ("halfcar_paper", "halfcar_reduced", "multibody")
 
 
 @pytest.fixture(scope="module")
@@ -52,7 +56,7 @@ def test_reduced_halfcar_is_close_to_the_paper_one():
 
 
 def test_compare_rows_and_self_consistency(short_csv):
-    res = compare(str(short_csv), tyre_model="constant")
+    res = compare(str(short_csv), tyre_model="constant", models=HALF_AND_MB)
     rows = {r["model"]: r for r in res["rows"]}
     assert set(rows) == {"halfcar_paper", "halfcar_reduced", "multibody"}
     mb = rows["multibody"]
@@ -71,7 +75,7 @@ def test_compare_rows_and_self_consistency(short_csv):
 def test_cli_writes_the_three_files(short_csv, tmp_path, capsys):
     out = tmp_path / "cmp"
     assert main(["compare", str(short_csv), "--out", str(out), "--tyre-model", "constant",
-                 "--json"]) == 0
+                 "--ladder", ",".join(HALF_AND_MB), "--json"]) == 0
     doc = json.loads(capsys.readouterr().out)
     assert [m["model"] for m in doc["models"]] == ["halfcar_paper", "halfcar_reduced", "multibody"]
     table = pd.read_csv(out / "comparison.csv")
@@ -90,7 +94,7 @@ def test_cli_bad_cycle_is_one_line_exit_2(tmp_path, capsys):
 def test_comparison_figure_draws_the_differences_where_the_curves_coincide(short_csv):
     from mjroll.compare import comparison_figure
 
-    res = compare(str(short_csv), tyre_model="constant")
+    res = compare(str(short_csv), tyre_model="constant", models=HALF_AND_MB)
     fig = comparison_figure(res)
     s = res["series"]
     axes = fig.axes

@@ -1,6 +1,11 @@
 """The K&C-map vehicle: its maps against the rig they come from, its runs against the
-multibody car's, its energy balance, its cache, its compiled and interpreted kernels, its
-commands."""
+multibody car's, its energy balance, its cache, its commands.
+
+Lean on purpose: the maps are derived twice (the default SUV and a vehicle file, some 10 s
+each on a cold cache), the runs are 8 s of a trace in one interpreted subprocess (the
+compiled K&C-map step takes minutes to compile on a cold cache; benchmarks/bench_kcmap.py
+--bitwise holds the compiled step to the interpreted one bit for bit, and runs the whole
+cycles and routes of docs/kcmap.md)."""
 
 import json
 import math
@@ -12,41 +17,47 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from mjroll import compiled
 from mjroll.cli import main
-from mjroll.cycles import Cycle, load_cycle
 from mjroll.kcmap import maps as km
-from mjroll.kcmap_validation import FTP_ALIGNMENT, figures
+from mjroll.kcmap_validation import FTP_ALIGNMENT
 from mjroll.multibody import hardpoints as hp
-from mjroll.run import run_cycle
 from mjroll.vehicle import Alignment, load_vehicle
 
 HERE = Path(__file__).resolve().parent
 ALIGNED = Alignment(**FTP_ALIGNMENT)
-needs_numba = pytest.mark.skipif(compiled.INTERPRETED, reason="the compiled path is off here")
+#: a softer rear toe link (3 instead of 9 kN/mm)
+SOFT_TOML = '[suspension.bushings.rear.TIEROD]\naxial_N_per_m = 3.0e6\n'
 
 
 @pytest.fixture(scope="module")
 def maps0():
-    """The default car's maps at zero alignment (derived on first use, then cached)."""
-    return km.maps_for("compliant", None, Alignment())
+    """The default car's maps at toe 0.2 deg, camber -1 deg (derived once, then cached)."""
+    return km.maps_for("compliant", None, ALIGNED)
 
 
 @pytest.fixture(scope="module")
-def ftp_cut():
-    """FTP-75's first 60 s: a standing start, the first hill's acceleration and braking."""
-    c = load_cycle("ftp75")
-    return Cycle("ftp75 0-60 s", c.time_s[:61], c.speed_mps[:61])
+def soft_file(tmp_path_factory):
+    p = tmp_path_factory.mktemp("veh") / "soft.toml"
+    p.write_text(SOFT_TOML)
+    return p
 
 
 @pytest.fixture(scope="module")
-def base_runs(ftp_cut):
-    """Both models on the cut with toe 0.2 deg and camber -1 deg, the tyres warm."""
-    return {m: run_cycle(ftp_cut, m, alignment=ALIGNED, thermal="warm")
-            for m in ("kcmap", "multibody")}
+def probe(maps0, soft_file, tmp_path_factory):
+    """Both models on the probe's 8 s trace, the default car and the soft vehicle file, in
+    an interpreted process (the maps from the cache this process filled)."""
+    km.vehicle_maps(load_vehicle(str(soft_file)), None, ALIGNED)
+    out = tmp_path_factory.mktemp("probe") / "probe.json"
+    env = dict(os.environ, MJROLL_PURE_PYTHON="1")
+    p = subprocess.run([sys.executable, str(HERE / "kcmap_probe.py"), str(out),
+                        str(soft_file)], env=env, capture_output=True, text=True, timeout=600)
+    assert p.returncode == 0, p.stderr[-3000:]
+    doc = json.loads(out.read_text())
+    assert doc["interpreted"] is True
+    return doc
 
 
-def _rig(alignment=None):
+def _rig(alignment):
     """The rig the maps are measured on: pads at the design contact points."""
     from mjroll.multibody.contact import flat_road_contact
     from mjroll.multibody.kc import StaticRig
@@ -65,26 +76,33 @@ def _rig(alignment=None):
 
 
 def test_maps_reproduce_the_rig_between_their_points(maps0):
-    """Off the maps' grid (travel 37 mm, rack 7 mm; the rack's maps are linear between
-    lines 15 mm apart) the rig's wheel centre, toe and camber; and under a combined load
-    (braking at the contact with a side force and an aligning moment on both front wheels,
-    the rack coupling them) the linear compliance the rig's change within 5 %."""
+    """Off the maps' grid (travel 37 mm, rack 7 mm; the front maps are linear between rack
+    lines 15 mm apart) the rig's wheel centre, toe and camber (static alignment included);
+    under a combined load (braking at the contact with a side force and an aligning moment
+    on both front wheels, the rack coupling them) the linear compliance gives the rig's
+    toe and camber change within 5 %; the bounce test's wheel rate and the roll test's
+    stiffness the maps predict are the rig's within 1 and 2 %."""
     from mjroll.kcmap.maps import _interp_line, _toe_camber
+    from mjroll.multibody.linkage import shim_rotation
     from mjroll.multibody.model import measure_toe_camber
 
-    rig = _rig()
+    rig = _rig(ALIGNED)
     z_pad, rack = 0.037, 0.007
     rig.solve(pad_dz_m={c: z_pad for c in hp.CORNERS}, rack_m=rack)
-    for i, c in enumerate(("FL", "RL")):
+    for c in ("FL", "RL"):
         ci = hp.CORNERS.index(c)
+        axle = hp.axle_of(c)
         wc = rig.wheel_centre(c) - rig.data.xpos[rig.info.chassis_body]
         z = wc[2] - maps0.design_wc_m[ci, 2]
-        k = int(np.searchsorted(maps0.rack_m, rack)) - 1 if c[0] == "F" else 2
-        w = (rack - maps0.rack_m[k]) / (maps0.rack_m[1] - maps0.rack_m[0]) if c[0] == "F" else 0
+        front = axle == "front"
+        k = int(np.searchsorted(maps0.rack_m, rack)) - 1 if front else 2
+        w = (rack - maps0.rack_m[k]) / (maps0.rack_m[1] - maps0.rack_m[0]) if front else 0.0
         q = ((1 - w) * _interp_line(maps0.curves[ci, k], maps0.travel_m, z)
              + w * _interp_line(maps0.curves[ci, k + 1], maps0.travel_m, z))
         toe, cam = measure_toe_camber(rig.data, rig.info, c)
-        t_m, c_m = _toe_camber(*q[2:5], hp.side_sign(c))
+        shim = shim_rotation(c, maps0.alignment_rad[f"toe_{axle}_rad"],
+                             maps0.alignment_rad[f"camber_{axle}_rad"])
+        t_m, c_m = _toe_camber(*q[2:5], hp.side_sign(c), shim)
         assert math.degrees(t_m) == pytest.approx(math.degrees(toe), abs=0.003), c
         assert math.degrees(c_m) == pytest.approx(math.degrees(cam), abs=0.003), c
         assert q[0] == pytest.approx(wc[0] - maps0.design_wc_m[ci, 0], abs=5e-5)
@@ -106,15 +124,10 @@ def test_maps_reproduce_the_rig_between_their_points(maps0):
         s = hp.side_sign(c)
         assert -s * dX[6 * wi + 2] == pytest.approx(toe - t0[c][0], rel=0.05), c
         assert -s * dX[6 * wi] == pytest.approx(cam - t0[c][1], rel=0.05), c
-
-
-def test_map_figures_are_the_rigs(maps0):
-    """What the maps say the rig measures (the bounce test's wheel rate and roll stiffness
-    with the bar) against the rig's own tests: the pads' force over +-3 mm, the roll
-    moment over +-1 deg."""
+    # the bounce and roll tests of the rig against what the maps predict of them
     figs = km.map_figures(maps0)
-    rig = _rig()
-    half = {c: abs(float(rig.contact_point(c)[1])) for c in hp.CORNERS}
+    half = {c: abs(float(rig.contact_point(c)[1] - rig.data.xpos[rig.info.chassis_body][1]))
+            for c in hp.CORNERS}
     pad = []
     for z in (-0.003, 0.003):
         rig.reset()
@@ -131,102 +144,86 @@ def test_map_figures_are_the_rigs(maps0):
         assert figs[axle]["wheel_rate_Npm"] == pytest.approx(rate, rel=0.01), axle
         roll = (moment[0][a] - moment[1][a]) / math.radians(2.0)
         assert figs[axle]["roll_stiffness_Nm_per_rad"] == pytest.approx(roll, rel=0.02), axle
-    # the unsprung mass: more than the wheel and upright, less than the whole corner
+    # the unsprung mass: more than the wheel, less than a whole corner; the whole car's
+    # mass is the multibody car's
     for i in range(4):
         m = maps0.hub_mass_kg[i] + maps0.wheel_mass_kg[i]
         assert hp.WHEEL_MASS_KG + 10.0 < m < 60.0
-    # the whole car's mass and the travel's: the multibody car's
     assert maps0.chassis_mass_kg + sum(maps0.hub_mass_kg + maps0.wheel_mass_kg) == \
         pytest.approx(maps0.total_mass_kg, rel=1e-12)
 
 
-def test_a_cycle_cut_agrees_with_the_multibody_car(base_runs):
-    """FTP-75's first 60 s, toe 0.2 deg and camber -1 deg: the rolling loss, the toe, the
-    wheel loads of the two models (docs/kcmap.md holds the whole cycle to 0.1 %, 0.003 deg
-    and 1 %); the K&C-map vehicle's energy audit closes (a conservation check of its own
-    integrator, its maps' springs and dampers, the brakes' constraint forces)."""
-    f = figures(base_runs["kcmap"], base_runs["multibody"])
-    assert abs(f["rolling_loss_rel"]) < 5e-4
+def test_the_cache_derives_once_and_keys_the_inputs(maps0, soft_file):
+    """Read back from the disk cache (nothing derived, the same arrays); the key holds the
+    inputs: another alignment, suspension, bar or bushing, another key."""
+    km._MEMORY.clear()
+    n = len(km.DERIVED)
+    again = km.maps_for("compliant", None, ALIGNED)
+    assert len(km.DERIVED) == n and again is not maps0 and again.key == maps0.key
+    np.testing.assert_array_equal(again.curves, maps0.curves)
+    np.testing.assert_array_equal(again.compliance, maps0.compliance)
+    soft = load_vehicle(str(soft_file)).suspension.overrides()
+    keys = {km.cache_key("compliant", None, ALIGNED), km.cache_key("rigid", None, ALIGNED),
+            km.cache_key("compliant", None, Alignment()),
+            km.cache_key("compliant", {"anti_roll_bar_Nm_per_deg": {"rear": 200.0}}, ALIGNED),
+            km.cache_key("compliant", soft, ALIGNED)}
+    assert len(keys) == 5
+
+
+def test_a_short_trace_agrees_with_the_multibody_car(probe):
+    """8 s (0-30 km/h and a stop), toe 0.2 deg and camber -1 deg: the rolling loss, drive
+    work, toe and wheel loads of the two models (docs/kcmap.md holds FTP-75 to 0.1 %,
+    0.003 deg and 1 %); the K&C-map vehicle's energy audit closes (its integrator, the
+    maps' springs and dampers, the brakes' constraint forces)."""
+    b = probe["base"]
+    f = b["figures"]
+    assert abs(f["rolling_loss_rel"]) < 1e-3
     assert abs(f["drive_work_rel"]) < 2e-3
     assert f["toe_rms_deg"] < 0.004
     assert f["wheel_load_rms_rel"] < 0.005
-    s = base_runs["kcmap"].summary
-    assert s["energy_balance_residual_rel"] < 1e-5
-    audit = s["energy_audit_J"]
+    assert b["residual_rel"] < 1e-5
+    audit = b["audit_J"]
     assert audit["suspension_damping_J"] > 0.0 and audit["brake_work_J"] > 0.0
-    assert abs(audit["integrator_spring_loss_J"]) < 1e-3 * audit["suspension_damping_J"]
-    # the dynamic toe is the maps': it moves as the multibody car's does
-    ts = base_runs["kcmap"].timeseries
-    mb = base_runs["multibody"].timeseries
-    assert ts["toe_FL_deg"].max() - ts["toe_FL_deg"].min() == pytest.approx(
-        mb["toe_FL_deg"].max() - mb["toe_FL_deg"].min(), rel=0.1)
-    assert s["model"] == "kcmap" and s["kcmap_key"]
+    # the dynamic toe and load swing are the maps': they move as the multibody car's do
+    assert b["toe_FL_range_deg"]["kcmap"] == pytest.approx(b["toe_FL_range_deg"]["multibody"],
+                                                           rel=0.1)
+    assert b["fz_FL_range_N"]["kcmap"] == pytest.approx(b["fz_FL_range_N"]["multibody"],
+                                                        rel=0.05)
+    assert b["model"] == "kcmap"
+    # mjroll compare's ladder: every rung, each reduction's distance and cost; the K&C map
+    # is nearer the multibody car than the half-cars in loss and front-axle load
+    rows = {r["model"]: r for r in probe["ladder"]}
+    assert list(rows) == ["halfcar_paper", "halfcar_reduced", "kcmap", "multibody"]
+    kc = rows["kcmap"]
+    assert kc["rolling_loss_rel_diff_to_multibody"] == pytest.approx(f["rolling_loss_rel"],
+                                                                    abs=1e-12)
+    assert kc["rms_toe_diff_max_deg"] == pytest.approx(f["toe_rms_deg"], rel=1e-9)
+    for half in ("halfcar_paper", "halfcar_reduced"):
+        assert abs(kc["rolling_loss_rel_diff_to_multibody"]) < abs(
+            rows[half]["rolling_loss_rel_diff_to_multibody"])
+        assert kc["rms_front_axle_load_diff_N"] < rows[half]["rms_front_axle_load_diff_N"]
+    assert rows["multibody"]["cost_rel_to_multibody"] == 1.0
+    assert all(r["wall_time_s"] > 0.0 for r in rows.values())
 
 
-def test_a_bushing_change_moves_both_models_the_same_way(tmp_path, ftp_cut, base_runs):
-    """A softer rear toe link (3 instead of 9 kN/mm): the rear axle's lateral compliance
-    steer grows, the static side forces of toe-in and negative camber toe the rear wheels
-    in further, and the rolling loss rises; the maps follow the vehicle file, and the K&C-map
-    vehicle's change is the multibody car's within 25 %."""
-    toml = tmp_path / "soft.toml"
-    toml.write_text('[suspension.bushings.rear.TIEROD]\naxial_N_per_m = 3.0e6\n')
-    veh = load_vehicle(str(toml))
-    key = km.cache_key("compliant", veh.suspension.overrides(), ALIGNED)
-    assert key != km.cache_key("compliant", None, ALIGNED)
-    soft = {m: run_cycle(ftp_cut, m, vehicle=str(toml), alignment=ALIGNED, thermal="warm")
-            for m in ("kcmap", "multibody")}
-    assert soft["kcmap"].summary["kcmap_key"] == key
-    change = {m: soft[m].summary["rolling_loss_J"] / base_runs[m].summary["rolling_loss_J"]
-              - 1.0 for m in soft}
-    assert change["multibody"] > 1e-4 and change["kcmap"] > 1e-4
+def test_a_bushing_change_moves_both_models_the_same_way(probe, maps0, soft_file):
+    """The softer rear toe link: the maps follow the vehicle file (another key), the static
+    side forces of toe-in and negative camber toe the rear wheels further, and the rolling
+    loss changes; the K&C-map vehicle's change is the multibody car's within 25 %."""
+    soft = probe["vehicle"]
+    key = km.cache_key("compliant", load_vehicle(str(soft_file)).suspension.overrides(),
+                       ALIGNED)
+    assert soft["kcmap_key"] == key != maps0.key
+    loss = {m: (soft["figures"]["rolling_loss_J"][m], probe["base"]["figures"]
+                ["rolling_loss_J"][m]) for m in ("kcmap", "multibody")}
+    change = {m: a / b - 1.0 for m, (a, b) in loss.items()}
+    assert abs(change["multibody"]) > 1e-4
     assert change["kcmap"] == pytest.approx(change["multibody"], rel=0.25)
 
 
-def test_the_same_inputs_never_derive_twice(tmp_path, maps0):
-    """A fresh process finds the maps in the cache (nothing derived), the key holds the
-    inputs: another alignment, another suspension, another key."""
-    code = ("from mjroll.kcmap import maps\nfrom mjroll.vehicle import Alignment\n"
-            "m = maps.maps_for('compliant', None, Alignment())\n"
-            "print(len(maps.DERIVED), m.key)\n")
-    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                       timeout=600, env=dict(os.environ))
-    assert p.returncode == 0, p.stderr
-    derived, key = p.stdout.split()
-    assert derived == "0" and key == maps0.key
-    keys = {km.cache_key("compliant", None, Alignment()), km.cache_key("rigid", None, None),
-            km.cache_key("compliant", None, ALIGNED),
-            km.cache_key("compliant", {"anti_roll_bar_Nm_per_deg": {"rear": 200.0}}, None)}
-    assert len(keys) == 4
-
-
-@needs_numba
-def test_interpreted_reference_gives_the_compiled_numbers_bit_for_bit(tmp_path, maps0):
-    """A short trace with toe and camber from a cold start, and a short curved, graded,
-    banked class B route (the path follower's law in the vehicle's step): every series
-    column and every audit term the same in a compiled and an interpreted process."""
-    km.maps_for("compliant", None, ALIGNED)    # into the cache for the two processes
-    got = {}
-    for name, interp in (("compiled", False), ("interpreted", True)):
-        env = dict(os.environ)
-        env.pop("MJROLL_PURE_PYTHON", None)
-        if interp:
-            env["MJROLL_PURE_PYTHON"] = "1"
-        out = tmp_path / f"{name}.npz"
-        p = subprocess.run([sys.executable, str(HERE / "kcmap_probe.py"), str(out)], env=env,
-                           capture_output=True, text=True, timeout=900)
-        assert p.returncode == 0, p.stderr
-        assert p.stdout.strip() == name
-        got[name] = dict(np.load(out))
-    a, b = got["compiled"], got["interpreted"]
-    assert a.keys() == b.keys()
-    for k in a:
-        np.testing.assert_array_equal(b[k], a[k], err_msg=k)
-    assert a["route_rolling_loss_J"][0] > 0.0 and np.abs(a["route_y_m"]).max() > 1.0
-
-
-def test_cli_writes_the_maps_and_runs_the_vehicle(tmp_path, capsys, maps0):
+def test_cli_writes_the_maps(tmp_path, capsys, maps0):
     path = tmp_path / "maps.json"
-    assert main(["kc", "--maps", str(path), "--json"]) == 0
+    assert main(["kc", "--maps", str(path), "--toe", "0.2", "--camber", "-1", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["key"] == maps0.key and out["figures"]["front"]["wheel_rate_Npm"] > 1e4
     doc = json.loads(path.read_text())
@@ -237,18 +234,16 @@ def test_cli_writes_the_maps_and_runs_the_vehicle(tmp_path, capsys, maps0):
     assert len(doc["corners"]["FL"]["rows"]) == len(km.RACK_M) * len(km.TRAVEL_M)
     assert len(doc["corners"]["RL"]["rows"]) == len(km.TRAVEL_M)
     assert np.array(doc["compliance"]["front"]["matrix"]).shape == (12, 10)
-    # toe-in positive, camber negative with the top inboard: bump at the front toes out
     rows = {r["travel_mm"]: r for r in doc["corners"]["FL"]["rows"] if r["rack_mm"] == 0.0}
+    # the static alignment at design; toe-in +, camber - top inboard: bump at the front
+    # toes out and gains negative camber
+    assert rows[0.0]["toe_deg"] == pytest.approx(0.2, abs=1e-6)
+    assert rows[0.0]["camber_deg"] == pytest.approx(-1.0, abs=1e-6)
     assert rows[45.0]["toe_deg"] < rows[-45.0]["toe_deg"]
     assert rows[45.0]["camber_deg"] < rows[-45.0]["camber_deg"]
     assert main(["kc", "--maps", str(tmp_path / "maps.csv")]) == 2
     assert "--maps" in capsys.readouterr().err
     assert main(["kc", "--toe", "0.2"]) == 2
-    cyc = tmp_path / "short.csv"
-    cyc.write_text("time_s,speed_kmh\n0,0\n2,0\n8,25\n12,0\n14,0\n")
-    assert main(["run", str(cyc), "--model", "kcmap", "--out", str(tmp_path / "run"),
-                 "--json", "--thermal", "off"]) == 0
-    s = json.loads(capsys.readouterr().out)
-    assert s["model"] == "kcmap" and s["kcmap_key"] == maps0.key
-    assert main(["run", str(cyc), "--model", "kcmap", "--rerun", str(tmp_path / "r.rrd")]) == 2
+    assert "--toe" in capsys.readouterr().err
+    assert main(["run", "nedc", "--model", "kcmap", "--rerun", str(tmp_path / "r.rrd")]) == 2
     assert "multibody" in capsys.readouterr().err

@@ -120,10 +120,12 @@ def _rms(a) -> float:
 
 
 def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=None,
-            options: dict | None = None, thermal=None) -> dict:
-    """Run the ladder (:data:`LADDER`) on ``cycle`` (the same tyre ``thermal`` conditions for
-    all, see :func:`mjroll.run.run_cycle`); returns ``{"rows": [...], "series": {...},
-    "reduction": {...}, "cycle": name}`` (SI units)."""
+            options: dict | None = None, thermal=None, models=LADDER) -> dict:
+    """Run the ladder (:data:`LADDER`, or the rungs ``models`` of it; the multibody car is
+    always run, the reference) on ``cycle`` (the same tyre ``thermal`` conditions for all,
+    see :func:`mjroll.run.run_cycle`); returns ``{"rows": [...], "series": {...},
+    "reduction": {...}, "cycle": name, "summaries": {model: scalars}, "runs": {model:
+    RunResult}}`` (SI units)."""
     import time
 
     from mjroll.kcmap.maps import vehicle_maps
@@ -134,18 +136,22 @@ def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=Non
     veh = load_vehicle(vehicle)
     opts = dict(options or {})
     reduced, derivation = reduced_halfcar_vehicle(veh, opts.get("suspension"))
-    t_maps = time.perf_counter()
-    vehicle_maps(veh, opts.get("suspension"), Alignment.coerce(alignment))
-    t_maps = time.perf_counter() - t_maps
+    unknown = [m for m in models if m not in LADDER]
+    if unknown:
+        raise ValueError(f"not a rung of the ladder: {', '.join(unknown)}")
+    t_maps = None
+    if "kcmap" in models:
+        t_maps = time.perf_counter()
+        vehicle_maps(veh, opts.get("suspension"), Alignment.coerce(alignment))
+        t_maps = time.perf_counter() - t_maps
     # the half-cars take a fraction of a second: the progress callback is the multibody's
     quick = {k: v for k, v in opts.items() if k != "progress"}
     common = dict(tyre_model=tyre_model, alignment=alignment, thermal=thermal)
-    runs = {
-        "halfcar_paper": run_cycle(cyc, "halfcar", vehicle=veh, options=quick, **common),
-        "halfcar_reduced": run_cycle(cyc, "halfcar", vehicle=reduced, options=quick, **common),
-        "kcmap": run_cycle(cyc, "kcmap", vehicle=veh, options=quick, **common),
-        "multibody": run_cycle(cyc, "multibody", vehicle=veh, options=opts, **common),
-    }
+    plan = {"halfcar_paper": ("halfcar", veh, quick), "halfcar_reduced": ("halfcar", reduced, quick),
+            "kcmap": ("kcmap", veh, quick), "multibody": ("multibody", veh, opts)}
+    runs = {key: run_cycle(cyc, plan[key][0], vehicle=plan[key][1], options=plan[key][2],
+                           **common)
+            for key in LADDER if key in models or key == "multibody"}
     mb = runs["multibody"].timeseries
     t = mb["time_s"].to_numpy()
     ref_front, ref_rear = _axle_loads(mb)
@@ -201,9 +207,14 @@ def compare(cycle, *, vehicle=None, tyre_model: str | None = None, alignment=Non
         cum = np.concatenate([[0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(tt))])
         series[f"rolling_loss_{key}_J"] = np.interp(t, tt, cum)
     return {"cycle": cyc.name, "rows": rows, "series": series, "reduction": derivation,
-            "kcmap_maps_s": t_maps, "kcmap_key": runs["kcmap"].summary.get("kcmap_key"),
+            "kcmap_maps_s": t_maps,
+            "kcmap_key": runs["kcmap"].summary.get("kcmap_key") if "kcmap" in runs else None,
             "multibody_summary": {k: v for k, v in runs["multibody"].summary.items()
-                                  if isinstance(v, (int, float, str))}}
+                                  if isinstance(v, (int, float, str))},
+            "summaries": {key: {k: v for k, v in res.summary.items()
+                                if isinstance(v, (int, float, str))}
+                          for key, res in runs.items()},
+            "runs": runs}
 
 
 def comparison_figure(result: dict):

@@ -514,7 +514,9 @@ def steering_law(S, G, E, x_m, y_m, hx, hy, v_mps, dt_s):
         S.integral[0] = integ if integ > -S.int_max else -S.int_max
         sw = S.ratio * (delta + S.integral[0])
     else:
-        hn = math.hypot(hx, hy)
+        # not math.hypot: CPython's is its own correctly rounded algorithm, numba's the C
+        # library's, and the two differ in the last bit (a compiled vehicle step runs this)
+        hn = math.sqrt(hx * hx + hy * hy)
         cx = hx / hn
         cy = hy / hn
         xr = x_m - S.rear_axle * cx

@@ -23,13 +23,15 @@ TARGETS = {
               "rolling_loss_rel": 1e-3, "toe_rms_deg": 0.003, "wheel_load_rms_rel": 0.01},
     "rural": {"what": "the rural route (curves, grades, bank), its driver profile",
               "rolling_loss_rel": 5e-3, "lateral_offset_max_rel": 0.1},
-    "iso-c": {"what": "the ISO 8608 class C example road (iso-c)",
+    "iso-c": {"what": "the ISO 8608 class C example road (iso-c, 400 m) at a 50 km/h limit",
               "drive_work_rel": 1e-2},
 }
 #: the alignment of the FTP-75 case, rad
 FTP_ALIGNMENT = {"toe_front_rad": math.radians(0.2), "toe_rear_rad": math.radians(0.2),
                  "camber_front_rad": math.radians(-1.0), "camber_rear_rad": math.radians(-1.0)}
 MODELS = ("kcmap", "multibody")
+#: the speed limit of the ISO class C case (the example road has no speed of its own), km/h
+ISO_C_SPEED_LIMIT_KMH = 50.0
 
 
 def run_pair(kind: str, *, cycle=None, vehicle=None, options=None, thermal=None,
@@ -45,7 +47,8 @@ def run_pair(kind: str, *, cycle=None, vehicle=None, options=None, thermal=None,
         opts = dict(options or {})
         if kind in ("rural", "iso-c"):
             out[model] = run_route(prepare_route(kind), model, options=opts, vehicle=vehicle,
-                                   thermal=thermal)
+                                   thermal=thermal, speed_limit_kmh=ISO_C_SPEED_LIMIT_KMH
+                                   if kind == "iso-c" else None)
         else:
             cyc = cycle if cycle is not None else "ftp75"
             al = FTP_ALIGNMENT if kind == "ftp75" or cycle is not None else None

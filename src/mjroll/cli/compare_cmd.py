@@ -34,16 +34,27 @@ def register(sub) -> None:
     p.add_argument("--suspension", choices=("compliant", "rigid"), default=None,
                    help="multibody suspension variant (default: the vehicle's, compliant); "
                    "the reduced half-car and the K&C maps are reduced from it")
+    p.add_argument("--ladder", metavar="LIST", default=None,
+                   help="the rungs to run, comma-separated, of halfcar_paper, halfcar_reduced, "
+                   "kcmap, multibody (default all; the multibody car, the reference, always "
+                   "runs)")
     p.add_argument("--json", action="store_true", help="print the comparison as JSON only")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from mjroll.compare import compare, write_comparison
-
+    from mjroll.compare import LADDER, compare, write_comparison
+    from mjroll.errors import InputError
     from mjroll.output import transaction
 
+    ladder = LADDER
+    if args.ladder is not None:
+        ladder = tuple(m.strip() for m in args.ladder.split(",") if m.strip())
+        bad = [m for m in ladder if m not in LADDER]
+        if bad or not ladder:
+            raise InputError(f"{', '.join(bad) or 'empty'}: not a rung (known: "
+                             f"{', '.join(LADDER)})", source="--ladder")
     out = out_dir(args.out, default_out_dir(args.cycle, "compare"))
     options = {}
     if args.suspension:
@@ -52,7 +63,7 @@ def run(args) -> int:
     if progress is not None:
         options["progress"] = progress
     result = compare(args.cycle, vehicle=args.vehicle, tyre_model=args.tyre_model,
-                     alignment=alignment_from_args(args), options=options)
+                     alignment=alignment_from_args(args), options=options, models=ladder)
     if progress is not None:
         progress.done()
     with transaction():
@@ -71,9 +82,11 @@ def run(args) -> int:
               f"{r['rms_wheel_load_diff_max_rel']:10.2%}{r['rms_toe_diff_max_deg']:14.4f}"
               f"{r['rms_pitch_diff_rad'] * 57.29577951308232:16.4f}{r['wall_time_s']:9.2f}"
               f"{r['cost_rel_to_multibody']:8.3f}")
+    maps = ("" if result["kcmap_maps_s"] is None else
+            f"; the K&C maps took {result['kcmap_maps_s']:.2f} s to derive or read before "
+            "their run")
     print(f"  (wheel dFz: the largest wheel's RMS load difference over its static load; cost: "
-          f"wall time over the multibody run's; the K&C maps took "
-          f"{result['kcmap_maps_s']:.2f} s to derive or read before their run)")
+          f"wall time over the multibody run's{maps})")
     print(f"  wrote {paths[0]}, {paths[2].name} and {paths[1].name}")
     return 0
 

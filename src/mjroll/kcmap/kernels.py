@@ -748,11 +748,11 @@ def dynamics(K, L, A, dt):
     # Cholesky) gives every solve (M + dt D_damp) x = b at a tenth of a 14 x 14 factor's
     # cost. S in the upper triangle of M[:6, :6], its factor in the lower.
     for j in range(6, n):
-        djj = M[j, j]
+        idjj = 1.0 / M[j, j]
         for r in range(6):
-            brj = M[r, j]
+            brj = M[r, j] * idjj
             for c in range(r, 6):
-                M[r, c] -= brj * M[c, j] / djj
+                M[r, c] -= brj * M[c, j]
     for j in range(6):
         sj = M[j, j]
         for k in range(j):

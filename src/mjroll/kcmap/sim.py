@@ -179,6 +179,11 @@ class KcStepper(Stepper):
 
     # -- stepping ------------------------------------------------------------------------
     def advancer(self):
+        """The loop's ``advance(k)``: with the tyre model in the kernels, the compiled entry
+        itself (a chunk a call, no Python between)."""
+        if self.mode == "python" and self.tyres.tyre_in_kernel:
+            entry, addr, dt = kk._entry_advance, self.address, float(self.model.opt.timestep)
+            return lambda k: entry(addr, k, dt)
         return self.advance
 
     def advance(self, k: int, dt: float | None = None) -> None:

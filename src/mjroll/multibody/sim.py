@@ -675,13 +675,22 @@ def _check_finite(data, t):
         raise SimulationError("NaN or infinite state", time_s=t)
 
 
+# the recorded row's columns _validity reads (stepper.CAR_COLUMNS, WHEEL_COLUMNS): the first
+# wheel load, the stride between wheels, the pitch (found once: the stepper imports numba)
+_VALIDITY_COLUMNS: tuple = ()
+
+
 def _validity(t, opt, row, corners):
     """Physical validity of a recorded row (``stepper.CAR_COLUMNS`` then
     ``WHEEL_COLUMNS`` per wheel): every wheel on the road, pitch within its bound."""
-    from mjroll.multibody.stepper import CAR_COLUMNS, WHEEL_COLUMNS
+    global _VALIDITY_COLUMNS
+    if not _VALIDITY_COLUMNS:
+        from mjroll.multibody.stepper import CAR_COLUMNS, WHEEL_COLUMNS
 
-    k0, nw = len(CAR_COLUMNS) + WHEEL_COLUMNS.index("fz_N"), len(WHEEL_COLUMNS)
-    fz = [float(row[k0 + nw * i]) for i in range(len(corners))]
+        _VALIDITY_COLUMNS = (len(CAR_COLUMNS) + WHEEL_COLUMNS.index("fz_N"),
+                             len(WHEEL_COLUMNS), CAR_COLUMNS.index("pitch_rad"))
+    k0, nw, kp = _VALIDITY_COLUMNS
+    fz = row[k0:k0 + nw * len(corners):nw].tolist()
     if min(fz) <= 0.0:
         corner = corners[fz.index(min(fz))]
         raise InfeasibleError(
@@ -690,7 +699,7 @@ def _validity(t, opt, row, corners):
             "the vehicle or a road too rough for its speed (--allow-infeasible runs on and "
             "flags such samples)",
             time_s=t)
-    pitch = float(row[CAR_COLUMNS.index("pitch_rad")])   # positive nose-down (ISO 8855)
+    pitch = float(row[kp])   # positive nose-down (ISO 8855)
     if abs(pitch) > opt.max_pitch_rad:
         raise InfeasibleError(
             f"the body pitches {math.degrees(pitch):.3g} deg, beyond the bound "
