@@ -22,8 +22,8 @@ from mjroll.run import run_cycle
 
 
 def trace() -> Cycle:
-    """Rest, 0 to 30 km/h in 4 s, 1 s at speed, a stop in 2 s, rest."""
-    return Cycle("probe", np.array([0.0, 0.5, 4.5, 5.5, 7.5, 8.0]),
+    """Rest, 0 to 30 km/h in 4 s, 1 s at speed, a stop in 3 s, rest."""
+    return Cycle("probe", np.array([0.0, 0.5, 4.5, 5.5, 8.5, 9.0]),
                  np.array([0.0, 0.0, 30.0, 30.0, 0.0, 0.0]) / 3.6)
 
 
