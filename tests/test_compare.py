@@ -98,13 +98,13 @@ def test_comparison_figure_draws_the_differences_where_the_curves_coincide(short
     fig = comparison_figure(res)
     s = res["series"]
     axes = fig.axes
-    # the front-load panel against the multibody, the two half-cars against each other,
-    # and the cumulative loss against the multibody: the curves are those differences
+    # the front-load panel, the toe panel and the cumulative loss against the multibody:
+    # the curves are those differences
     d_load = [np.asarray(line.get_ydata()) for line in axes[4].lines[:2]]
     assert np.allclose(d_load[0], s["fz_front_halfcar_paper_N"] - s["fz_front_multibody_N"])
     assert np.allclose(d_load[1], s["fz_front_halfcar_reduced_N"] - s["fz_front_multibody_N"])
     assert np.allclose(axes[5].lines[0].get_ydata(),
-                       s["fz_front_halfcar_reduced_N"] - s["fz_front_halfcar_paper_N"])
+                       s["toe_FL_halfcar_paper_deg"] - s["toe_FL_multibody_deg"])
     d_loss = np.asarray(axes[6].lines[0].get_ydata())
     assert np.allclose(d_loss, s["rolling_loss_halfcar_paper_J"] - s["rolling_loss_multibody_J"])
     # the paper's half-car is drawn wider than the reduced one, so it shows beneath it

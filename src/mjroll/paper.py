@@ -715,14 +715,22 @@ def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int 
     t0 = time.perf_counter()
     out = Path(out_dir)
     known = sweep.available_models()
-    wanted = [str(m).lower() for m in (models or PAPER_MODELS)]
-    for m in wanted:
-        if m not in known or m == "conventional":
-            raise InputError(f"unknown vehicle model {m!r} for the paper's study (known: "
-                             f"{', '.join(k for k in known if k != 'conventional')})",
-                             source="--model")
-    models = [m for m in wanted if m in known]
-    absent: list[str] = []   # every model asked for is registered (checked above)
+    if models is None:
+        # the paper's models: one this installation does not register is reported as not run
+        models = [m for m in PAPER_MODELS if m in known]
+        absent = [m for m in PAPER_MODELS if m not in known]
+    else:
+        # models asked for by name: each must be registered
+        wanted = [str(m).lower() for m in models]
+        if not wanted:
+            raise InputError("no vehicle model given", source="--model")
+        for m in wanted:
+            if m not in known or m == "conventional":
+                raise InputError(f"unknown vehicle model {m!r} for the paper's study (known: "
+                                 f"{', '.join(k for k in known if k != 'conventional')})",
+                                 source="--model")
+        models = wanted
+        absent = []
     specs = paper_specs(models, quick=quick)
     cold_specs = cold_start_specs(models, quick=quick)
     sweep_dir = out / "sweep"

@@ -17,7 +17,7 @@ def register(sub) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--quick", action="store_true",
                    help="reduced grid (toe 0/0.5 deg x camber 0/-1 deg) for a fast look")
-    p.add_argument("--model", default="halfcar,multibody", metavar="M1,M2",
+    p.add_argument("--model", default=None, metavar="M1,M2",
                    help="the vehicle models, comma-separated (default halfcar,multibody; "
                    "kcmap: the K&C-map vehicle, docs/kcmap.md)")
     add_executor_options(p)
@@ -37,7 +37,8 @@ def run(args) -> int:
         outcome = make_paper(args.out, quick=args.quick, workers=args.workers,
                              scheduler=args.scheduler, progress=progress, log=log,
                              force=args.force,
-                             models=[m.strip() for m in args.model.split(",") if m.strip()])
+                             models=None if args.model is None else
+                             [m.strip() for m in args.model.split(",") if m.strip()])
     except KeyboardInterrupt as exc:
         from pathlib import Path
 
