@@ -690,7 +690,7 @@ def _validity(t, opt, row, corners):
         _VALIDITY_COLUMNS = (len(CAR_COLUMNS) + WHEEL_COLUMNS.index("fz_N"),
                              len(WHEEL_COLUMNS), CAR_COLUMNS.index("pitch_rad"))
     k0, nw, kp = _VALIDITY_COLUMNS
-    fz = row[k0:k0 + nw * len(corners):nw].tolist()
+    fz = [float(row[k0 + nw * i]) for i in range(len(corners))]
     if min(fz) <= 0.0:
         corner = corners[fz.index(min(fz))]
         raise InfeasibleError(
