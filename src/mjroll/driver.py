@@ -625,7 +625,7 @@ class PathParams:
 
 class PathFollower:
     """Follows a route's centre line: pure pursuit with preview on the path, understeer
-    feedforward and an integral of the lateral error (issue 15).
+    feedforward and an integral of the lateral error.
 
     ``road`` is a :class:`mjroll.road.lookup.RoadLookup` (its tables). Every update (the
     steering rate), with the rear axle's centre ``r`` (``rear_axle_m`` behind the chassis
@@ -671,6 +671,18 @@ class PathFollower:
     def start(self, x_m: float, y_m: float, heading_rad: float) -> None:
         """Find the car on the route (the projection's hint: its last distance)."""
         steering_start(self._views, self.road.G, self.road.E, x_m, y_m, heading_rad)
+
+    def steady_angle(self, v_mps: float) -> float:
+        """The steering-wheel angle [rad] of steady cornering at ``v_mps`` on the route's
+        curve at the car (its last route distance): ``i_s (atan(L kappa) + K_us v^2
+        kappa)``, within the lock (a car that starts rolling in a curve)."""
+        p = self.params
+        lp = p.lateral
+        kappa = float(self.road.frame(self.route_s_m)[3])
+        delta = (math.atan(lp.wheelbase_m * kappa)
+                 + p.understeer_gradient_rad_per_mps2 * v_mps * v_mps * kappa)
+        lim = lp.max_steering_wheel_rad
+        return max(-lim, min(lim, lp.steering_ratio * delta))
 
     def command(self, x_m: float, y_m: float, hx: float, hy: float, v_mps: float,
                 dt_s: float) -> float:

@@ -7,7 +7,7 @@ registers, and the vehicle's tyre model (the EBM reconstruction), the tyres in t
 operating condition as the paper assumes; and a cold-start study (NEDC, FTP-75, HWFET, WLTC,
 US06 from a soak at 23, 14 and -7 degC, :func:`cold_start_specs`, ``cold_start.csv``). ``quick`` reduces the grid
 to toe 0/0.5 x camber 0/-1. Then it draws the figures mjroll models and writes ``REPORT.md``:
-each finding of the paper (``shared/reference/vehicle.md``, last section) beside this
+each finding of the paper (listed in ``docs/references.md``) beside this
 project's number for each model, the criterion used, and whether it holds.
 
 Every number in the report is computed here from the sweep's results; the paper's own
@@ -22,12 +22,14 @@ import os
 import time
 from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from mjroll import __version__, sweep
-from mjroll.multibody.alignment_figure import DYNAMIC_ALIGNMENT_MODELS
+from mjroll import sweep
+from mjroll.figures import DYNAMIC_ALIGNMENT_MODELS
+from mjroll.resources import package_version
 
 PAPER_CYCLES = ("nedc", "ftp75", "hwfet")
 PAPER_MODELS = ("halfcar", "multibody")
@@ -60,7 +62,7 @@ def paper_specs(models: list[str], quick: bool = False) -> list[sweep.RunSpec]:
             for s in specs]
 
 
-# The cold-start study (issue 14): the type-approval cycles from a soak at the WLTP's 23 degC,
+# The cold-start study: the type-approval cycles from a soak at the WLTP's 23 degC,
 # its 14 degC (ATCT) and the -7 degC tests, zero alignment. Each run reports its own cold
 # start and, as counterfactuals, the warm start and the thermal-off (paper) loss.
 COLD_CYCLES = ("nedc", "ftp75", "hwfet", "wltc3b", "us06")
@@ -138,7 +140,12 @@ def render_cold_start(table: pd.DataFrame, models: list[str]) -> list[str]:
               "loss (over thermal off) due to the tyre temperature (the rest: the inflation "
               "pressure); for comparison, the paper's effects on the same cycle with thermal "
               "off: load transfer (reference run against conventional) and toe (the largest "
-              "toe alone against the reference)."), ""]
+              "toe alone against the reference)."), "",
+             ("Figures: `figures/cold_start_by_cause.png` (every cold-start run's difference "
+              "from the conventional approach as a stacked bar: dynamic loads and alignment, "
+              "tyre temperature, inflation pressure); for FTP-75 at each ambient the tyres' "
+              "warm-up (`figures/cold_start_MODEL_ftp75_AMBIENTC.png`) and its loss by cause "
+              "(`..._by_cause.png`)."), ""]
     if table.empty:
         return lines + ["No cold-start run finished.", ""]
     for m in models:
@@ -165,6 +172,123 @@ def render_cold_start(table: pd.DataFrame, models: list[str]) -> list[str]:
                 for r in ftp.itertuples()) + " (the trace has no 10 min soak before bag 3).",
                 ""]
         lines.append("")
+    return lines
+
+
+# ---------------------------------------------------------------------------------------
+# How far the findings move: sensitivity studies (mjroll.sensitivity, docs/sensitivity.md)
+# ---------------------------------------------------------------------------------------
+
+SENSITIVITY_CYCLE = "nedc"
+#: (label, model, method, samples, thermal mode, quick samples or None: not in --quick).
+#: The paper's findings hold the tyres at their operating condition (thermal off): their
+#: studies vary what acts then (the alignment, the body, the ISO coefficient); the cold-start
+#: study the whole default table. --quick screens the half-car with Morris and keeps the ISO
+#: coefficient at the vehicle's (each of its values is a tyre table of about 10 s to build,
+#: once per machine), and leaves the multibody screening to the full report.
+SENSITIVITY_STUDIES = (
+    ("halfcar_thermal_off", "halfcar", "sobol", 64, "off", ("morris", 4)),
+    ("halfcar_cold_start", "halfcar", "sobol", 32, "cold", ("morris", 4)),
+    ("multibody_thermal_off", "multibody", "morris", 4, "off", None),
+)
+#: What acts with the thermal model off (the rest of the default table does not).
+_THERMAL_OFF_KINDS = ("toe_", "camber_", "body.", "tyre.params.", "suspension.")
+
+
+def sensitivity_studies(models: list[str], quick: bool = False) -> dict:
+    """The report's sensitivity studies (:data:`SENSITIVITY_STUDIES`) of ``models``:
+    label -> :class:`mjroll.sensitivity.Study`."""
+    from mjroll import sensitivity as se
+
+    out = {}
+    for label, model, method, n, thermal, quick_as in SENSITIVITY_STUDIES:
+        if model not in models or (quick and quick_as is None):
+            continue
+        if quick:
+            method, n = quick_as
+        params = se.default_table(model)
+        if thermal == "off":
+            params = [p for p in params if p.name.startswith(_THERMAL_OFF_KINDS)]
+        if quick:
+            params = [p for p in params if not p.quantum]
+        out[label] = se.Study(method, model, params, samples=n, cycle=SENSITIVITY_CYCLE,
+                              thermal={"mode": thermal})
+    return out
+
+
+#: The report's rows: (finding, study label, output).
+SENSITIVITY_ROWS = (
+    ("1. proposed vs conventional (thermal off)", "halfcar_thermal_off", "rolling_loss_rel_diff"),
+    ("1. proposed vs conventional (thermal off)", "multibody_thermal_off",
+     "rolling_loss_rel_diff"),
+    ("4. toe effect (thermal off)", "halfcar_thermal_off", "toe_effect_rel"),
+    ("4. toe effect (thermal off)", "multibody_thermal_off", "toe_effect_rel"),
+    ("rolling loss (thermal off)", "halfcar_thermal_off", "rolling_loss_J"),
+    ("rolling loss (thermal off)", "multibody_thermal_off", "rolling_loss_J"),
+    ("cold start against thermal off", "halfcar_cold_start", "cold_vs_thermal_off_rel"),
+    ("cold start against warm start", "halfcar_cold_start", "cold_start_penalty_rel"),
+    ("4. toe effect (cold start)", "halfcar_cold_start", "toe_effect_rel"),
+    ("rolling loss (cold start)", "halfcar_cold_start", "rolling_loss_J"),
+)
+
+
+def sensitivity_rows(results: dict) -> list[dict]:
+    """One row per (finding, study) of :data:`SENSITIVITY_ROWS` whose study ran: the band
+    (5, 50, 95 %) and the two strongest drivers with their index."""
+    from mjroll.sensitivity import OUTPUTS
+
+    rows = []
+    for finding, label, output in SENSITIVITY_ROWS:
+        r = results.get(label)
+        if r is None or r.failed or output not in r.outputs:
+            continue
+        st = r.study
+        key = "ST" if st.method == "sobol" else "mu_star"
+        by = {x["parameter"]: x for x in r.indices[output]}
+        o = OUTPUTS[output]
+        rows.append({
+            "finding": finding, "study": label, "model": st.model, "method": st.method,
+            "samples": st.samples, "output": output, "unit": o.shown_unit or o.unit,
+            "scale": o.scale, **{k: r.outputs[output][k] for k in ("p5", "p50", "p95")},
+            "drivers": [{"parameter": d, key: by[d][key]} for d in r.drivers[output]],
+            "index": key})
+    return rows
+
+
+def render_sensitivity(rows: list[dict], studies: dict, quick: bool) -> list[str]:
+    """The report's section on how far the findings move (every number from ``rows``)."""
+    lines = ["## How far the findings move over the inputs' ranges", "",
+             ("Each finding above is one number from one set of inputs. Below, the same "
+              f"quantity over the default parameter table's ranges ({SENSITIVITY_CYCLE}, "
+              "docs/sensitivity.md: production alignment windows, the vehicle's mass and CG "
+              "from curb to loaded, the EU label's rolling-resistance classes, the "
+              "regulatory ambient range, the cold inflation, the tyre's heat transfer, the "
+              "rear bushing): its median and 5-95 % band, and its two strongest drivers by "
+              "the total Sobol' index ST (a share of the variance) or Morris's mu* (the "
+              "change over the parameter's range). With the tyres at their operating "
+              "condition (thermal off, the paper's assumption) only the alignment, the body "
+              "and the ISO coefficient act; the cold-start study varies the whole table.")]
+    if quick:
+        lines += ["", ("`--quick`: Morris screenings of the half-car (4 trajectories), the ISO "
+                       "coefficient held at the vehicle's; the full report adds Sobol' "
+                       "indices and the multibody screening.")]
+    lines += ["", "| finding | model, study | median | 5-95 % | two strongest drivers |",
+              "|---|---|---|---|---|"]
+    for r in rows:
+        k, u = r["scale"], r["unit"]
+        drivers = ", ".join(f"`{d['parameter']}` ({r['index'].replace('_star', '*')} "
+                            f"{d[r['index']] * (1 if r['index'] == 'ST' else k):.3g}"
+                            f"{'' if r['index'] == 'ST' else ' ' + u})" for d in r["drivers"])
+        n = "N" if r["method"] == "sobol" else "r"
+        lines.append(f"| {r['finding']} | {r['model']}, {r['method']} ({n} = {r['samples']}) | "
+                     f"{r['p50'] * k:.4g} {u} | {r['p5'] * k:.4g} .. {r['p95'] * k:.4g} {u} | "
+                     f"{drivers or 'none varies it'} |")
+    if not rows:
+        lines.append("| (no study finished) | | | | |")
+    lines += ["", "The studies' parameters: " + "; ".join(
+        f"{label}: {', '.join(f'`{p.name}`' for p in st.params)}"
+        for label, st in studies.items()) + ". Their runs, samples, indices and figures are in "
+        "`sensitivity/`.", ""]
     return lines
 
 
@@ -538,33 +662,6 @@ def _read_run(sweep_dir: Path, spec: sweep.RunSpec):
                      load_vehicle(spec.vehicle))
 
 
-def fig03_dynamic_alignment(result):
-    """Fig. 3: speed, dynamic camber and toe of each wheel over a cycle (multibody model)."""
-    from matplotlib.figure import Figure
-
-    ts = result.timeseries
-    fig = Figure(figsize=(9.0, 7.0), layout="constrained")
-    ax = fig.subplots(3, 1, sharex=True)
-    t = ts["time_s"].to_numpy()
-    ax[0].plot(t, ts["speed_mps"].to_numpy() * 3.6, lw=0.8)
-    ax[0].set_ylabel("speed [km/h]")
-    # right wheels dashed: in straight-line driving they mirror the left ones
-    for w, colour in zip(sweep.WHEELS, ("tab:blue", "tab:blue", "tab:red", "tab:red")):
-        style = {"color": colour, "lw": 0.8, "ls": "--" if w[1] == "R" else "-", "label": w}
-        ax[1].plot(t, ts[f"camber_{w}_deg"], **style)
-        ax[2].plot(t, ts[f"toe_{w}_deg"], **style)
-    ax[1].set_ylabel("camber [deg]")
-    ax[2].set_ylabel("toe [deg]")
-    ax[2].set_xlabel("time [s]")
-    ax[1].legend(ncol=4, fontsize=8)
-    for a in ax:
-        a.grid(alpha=0.3)
-    s = result.summary
-    fig.suptitle(f"Fig. 3: dynamic wheel alignment, {s['cycle']}, {s['model']} model "
-                 "(no static alignment)", fontsize=10)
-    return fig
-
-
 def _tyre_figures(out: Path) -> list[str]:
     """Figs. 5 and 6: the maps of the vehicle's tyre model (``mjroll tyre map``)."""
     from mjroll.run import make_tyre
@@ -579,7 +676,7 @@ def write_figures(out: Path, sweep_dir: Path, specs: list[sweep.RunSpec],
                   results: pd.DataFrame, models: list[str]) -> tuple[list[str], list[str]]:
     """Every figure mjroll models; returns (paths written, notes on figures not drawn)."""
     from mjroll.cycles import load_cycle, plot_traces
-    from mjroll.figures import run_figures
+    from mjroll.figures import fig03_dynamic_alignment, run_figures
     from mjroll.output import save_figure
     from mjroll.sweep_figures import write_sweep_figures
 
@@ -598,7 +695,8 @@ def write_figures(out: Path, sweep_dir: Path, specs: list[sweep.RunSpec],
         if result is None:
             continue
         sub = fig_dir / f"{spec.model}_{_cycle_key(spec.cycle)}"
-        written += [str(p) for p in run_figures(result, sub)]
+        written += [str(p) for p in run_figures(result, sub)
+                    if p.name != "fig03_dynamic_alignment.png"]
         if spec.model in DYNAMIC_ALIGNMENT_MODELS and _cycle_key(spec.cycle) == "nedc":
             path = fig_dir / f"fig03_dynamic_alignment_{spec.model}_nedc.png"
             save_figure(path, fig03_dynamic_alignment(result))
@@ -611,48 +709,82 @@ def write_figures(out: Path, sweep_dir: Path, specs: list[sweep.RunSpec],
     return written, missing
 
 
-def _cold_start_figures(out: Path, sweep_dir: Path, specs) -> list[str]:
-    """The tyres' warm-up over FTP-75 at each ambient (the runs that kept their series)."""
-    from mjroll.figures import fig_tyre_thermal
+def _cold_start_figures(out: Path, sweep_dir: Path, specs, everything: pd.DataFrame) -> list[str]:
+    """The cold start's own figures: every cold-start run against thermal off and the
+    conventional approach by cause (``cold_start_by_cause.png``), and for each run that
+    kept its series (FTP-75 at each ambient) the tyres' warm-up and its loss by cause."""
+    from mjroll.figures import fig_thermal_split, fig_tyre_thermal
     from mjroll.output import save_figure
+    from mjroll.sweep_figures import fig_thermal_split as sweep_thermal_split
 
     written = []
+    cold = everything[everything["thermal"] != "off"] if "thermal" in everything else everything
+    if len(cold):
+        path = out / "figures" / "cold_start_by_cause.png"
+        save_figure(path, sweep_thermal_split(cold))
+        written.append(str(path))
     for spec in specs:
         result = _read_run(sweep_dir, spec)
         if result is None or "tread_temp_FL_degC" not in result.timeseries:
             continue
-        path = (out / "figures" / f"cold_start_{spec.model}_{_cycle_key(spec.cycle)}_"
-                f"{spec.ambient_c:g}C.png")
-        save_figure(path, fig_tyre_thermal(result))
-        written.append(str(path))
+        stem = f"cold_start_{spec.model}_{_cycle_key(spec.cycle)}_{spec.ambient_c:g}C"
+        for suffix, make in (("", fig_tyre_thermal), ("_by_cause", fig_thermal_split)):
+            path = out / "figures" / f"{stem}{suffix}.png"
+            save_figure(path, make(result))
+            written.append(str(path))
     return written
+
+
+def _band_cells(rows: list[dict]) -> dict[str, str]:
+    """Per finding key (``max_difference``, ``toe_camber``) the band text of its studies."""
+    keys = {"1.": "max_difference", "4.": "toe_camber"}
+    out: dict[str, list[str]] = {}
+    for r in rows:
+        key = keys.get(r["finding"][:2])
+        if key is None or "cold start" in r["finding"]:
+            continue
+        k, u = r["scale"], r["unit"]
+        drivers = ", ".join(f"`{d['parameter']}`" for d in r["drivers"])
+        out.setdefault(key, []).append(
+            f"{r['model']}: {r['p50'] * k:.3g} {u} ({r['p5'] * k:.3g} .. {r['p95'] * k:.3g} "
+            f"{u}), driven by {drivers or 'nothing varied'}")
+    return {k: "; ".join(v) for k, v in out.items()}
 
 
 def render_report(findings: list[Finding], models: list[str], meta: dict,
                   figures: list[str], missing: list[str], out: Path,
-                  cold_lines: list[str] | None = None) -> str:
+                  cold_lines: list[str] | None = None, sens_lines=(), sens_rows=()) -> str:
     lines = [
         "# mjroll against Davari, Jerrelind and Stensson Trigell (2017)",
         "",
         (f"Generated by `mjroll paper{' --quick' if meta['quick'] else ''}` (mjroll "
-        f"{__version__}) in {meta['wall_time_s']:.0f} s; the runs took "
+        f"{package_version()}) in {meta['wall_time_s']:.0f} s; the runs took "
         f"{meta['run_time_s']:.0f} s of compute in all (some may be from an earlier, "
         f"interrupted call). Cycles: {', '.join(PAPER_CYCLES)}; "
         f"vehicle models: {', '.join(models) or 'none'}; tyre model: "
         f"{meta['tyre_models']}; {meta['n_runs']} runs ({meta['n_failed']} failed). "
         "Every number below is computed from `sweep/results.csv`; a finding *holds* when "
-        "the criterion in its row is met."),
+        "the criterion in its row is met. The findings and the paper's figures are at the "
+        "tyres' operating condition, as the paper has them (thermal off; the reference "
+        "levels are defined in docs/glossary.md); the cold starts have their own section "
+        "and figures below."),
         "",
     ]
     if meta.get("absent_models"):
         lines += [(f"Not run: {', '.join(meta['absent_models'])} (not registered in "
                   "`mjroll.run.MODELS` in this installation)."), ""]
+    bands = _band_cells(list(sens_rows))
+    band_col = bool(bands)
     lines += ["## Findings", "",
-              "| # | the paper | criterion | " + " | ".join(models) + " |",
-              "|---|---|---|" + "---|" * len(models)]
+              "| # | the paper | criterion | " + " | ".join(models) + " |"
+              + (" over the inputs' ranges: median (5-95 %), strongest drivers |"
+                 if band_col else ""),
+              "|---|---|---|" + "---|" * (len(models) + band_col)]
     for i, f in enumerate(findings, 1):
         cells = [f.paper, f.criterion] + [f"{v.value} (**{v.word}**)"
                                           for v in (f.verdicts[m] for m in models)]
+        if band_col:
+            cells.append(bands.get(f.key, "-"))
         lines.append(f"| {i} | " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     lines += ["", "## Why", ""]
     for i, f in enumerate(findings, 1):
@@ -683,6 +815,7 @@ def render_report(findings: list[Finding], models: list[str], meta: dict,
         "",
     ]
     lines += list(cold_lines or [])
+    lines += list(sens_lines)
     lines += ["## Figures", ""]
     images = [p for p in figures if Path(p).suffix.lower() in (".png", ".svg", ".pdf")]
     data = [p for p in figures if p not in images]
@@ -695,6 +828,9 @@ def render_report(findings: list[Finding], models: list[str], meta: dict,
     lines += [f"- `{os.path.relpath(p, out)}`: the data of a figure" for p in data]
     if cold_lines:
         lines += ["- `cold_start.csv`: the cold-start table above"]
+    if sens_rows:
+        lines += ["- `sensitivity/LABEL/`: each sensitivity study's `samples.parquet`, "
+                  "`indices.csv`, `summary.json` (its runs in `sensitivity/sweep/`)"]
     return "\n".join(lines) + "\n"
 
 
@@ -702,10 +838,13 @@ def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int 
                scheduler: str | None = None,
                progress: Callable[[int, int, int], None] | None = None,
                log: Callable[[str], None] | None = None, force: bool = False,
+               progress_for: Callable[[str], Any] | None = None,
                models: list[str] | None = None) -> dict:
-    """Run the study into ``out_dir/sweep``, write figures and ``out_dir/REPORT.md``, with
-    the vehicle models ``models`` (default :data:`PAPER_MODELS`; e.g. the K&C-map vehicle,
-    ``kcmap``, in place of the multibody car).
+    """Run the study into ``out_dir/sweep`` and the sensitivity studies into
+    ``out_dir/sensitivity`` (:func:`sensitivity_studies`; ``progress_for(label)`` makes their
+    progress reporters), write figures and ``out_dir/REPORT.md``, with the vehicle models
+    ``models`` (default :data:`PAPER_MODELS`; e.g. the K&C-map vehicle, ``kcmap``, in place
+    of the multibody car).
 
     Returns a dict: report path, figures, findings (model -> verdict), counts.
     """
@@ -736,6 +875,15 @@ def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int 
     sweep_dir = out / "sweep"
     res = sweep.run_sweep(specs + cold_specs, sweep_dir, workers=workers, scheduler=scheduler,
                           progress=progress, log=log, force=force)
+    from mjroll import sensitivity as se
+
+    studies = sensitivity_studies(models, quick=quick)
+    plans = [se.plan(st) for st in studies.values()]
+    sens_dir = out / "sensitivity"
+    sens = dict(zip(studies, se.run_studies(plans, sens_dir / "sweep", workers=workers,
+                                            scheduler=scheduler, progress_for=progress_for,
+                                            log=log, force=force)))
+    n_sens_failed = sum(len(r.failed) for r in sens.values())
     everything = res.results
     results = everything[everything["thermal"] == "off"].reset_index(drop=True)
     dynamics = {_cycle_key(c): _cycle_dynamics(c) for c in PAPER_CYCLES}
@@ -743,15 +891,23 @@ def make_paper(out_dir: str | os.PathLike, *, quick: bool = False, workers: int 
     findings = all_findings(results, models, dynamics, load_exponent)
     with transaction():   # figures, tables, REPORT.md and findings.json appear together
         figures, missing = write_figures(out, sweep_dir, specs, results, models)
-        figures += _cold_start_figures(out, sweep_dir, cold_specs)
+        figures += _cold_start_figures(out, sweep_dir, cold_specs, everything)
         cold_table = cold_start_table(everything, models)
+        for label, r in sens.items():
+            if not r.failed:
+                figures += [str(p) for p in se.write_study(r, sens_dir / label)
+                            if p.suffix == ".png"]
+        sens_rows = sensitivity_rows(sens)
         outcome = _write_report(out, findings, models, res, results, everything, figures,
-                                missing, quick, t0, absent, load_exponent, dynamics, cold_table)
+                                missing, quick, t0, absent, load_exponent, dynamics, cold_table,
+                                sens_lines=render_sensitivity(sens_rows, studies, quick),
+                                sens_rows=sens_rows, n_sens_failed=n_sens_failed)
     return outcome
 
 
 def _write_report(out, findings, models, res, results, everything, figures, missing, quick, t0,
-                  absent, load_exponent, dynamics, cold_table) -> dict:
+                  absent, load_exponent, dynamics, cold_table, sens_lines=(), sens_rows=(),
+                  n_sens_failed=0) -> dict:
     from mjroll.output import write_csv, write_json, write_text
 
     write_csv(out / "cold_start.csv", cold_table)
@@ -762,13 +918,16 @@ def _write_report(out, findings, models, res, results, everything, figures, miss
             if "wall_time_s" in everything else 0.0,
             "tyre_models": ", ".join(tyres) or "n/a", "tyre_load_exponent": load_exponent}
     report = out / "REPORT.md"
+    meta["n_sensitivity_failed"] = n_sens_failed
     write_text(report, render_report(findings, models, meta, figures, missing, out,
-                                     cold_lines=render_cold_start(cold_table, models)))
+                                     cold_lines=render_cold_start(cold_table, models),
+                                     sens_lines=sens_lines, sens_rows=sens_rows))
     outcome = {
         "report": str(report), "figures": figures, "not_drawn": missing, **meta,
         "findings": {f.key: {m: {"value": v.value, "holds": v.holds}
                              for m, v in f.verdicts.items()} for f in findings},
         "cycle_dynamics": dynamics,
+        "sensitivity": list(sens_rows),
         "cold_start": [{k: (None if isinstance(v, float) and not np.isfinite(v) else v)
                         for k, v in row.items()} for row in cold_table.to_dict("records")],
     }

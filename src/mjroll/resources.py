@@ -7,10 +7,26 @@ of the repository. Both are tried, in that order.
 
 from __future__ import annotations
 
+import functools
 import os
 from pathlib import Path
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+@functools.lru_cache(maxsize=1)
+def package_version() -> str:
+    """The installed mjroll's version (``0.0.0+unknown`` in a source tree never installed).
+
+    Read on first use (importlib.metadata is most of the cost of importing mjroll, 0.1-0.2
+    s) and kept: a run's summary names it, and reading it costs 2 ms a run.
+    """
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version(__name__.partition(".")[0])   # the distribution is named as the package
+    except PackageNotFoundError:
+        return "0.0.0+unknown"
 
 
 def data_dir(name: str) -> Path:

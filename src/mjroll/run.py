@@ -35,6 +35,7 @@ from typing import Any, Callable, Mapping
 
 import numpy as np
 
+from mjroll.cycles import MAX_DURATION_S
 from mjroll.errors import InfeasibleError, InputError, SimulationError
 from mjroll.timeseries import (  # noqa: F401  (the model functions' contract, importable here)
     BASE_COLUMNS,
@@ -73,12 +74,13 @@ KMH_PER_MPS = 3.6
 
 @dataclass
 class RunResult:
-    """``summary`` (JSON-ready dict with the issue's keys) and ``timeseries`` (DataFrame)."""
+    """A run's outcome: ``summary`` (a JSON-ready dict, the keys of ``summary.json``) and
+    ``timeseries`` (a pandas DataFrame, the columns of ``timeseries.parquet``)."""
 
     summary: dict
     timeseries: Any
     vehicle: Vehicle | None = None
-    route: Any = None       # the mjroll.road.Route a route run drove (issue 15)
+    route: Any = None       # the mjroll.road.Route a route run drove
 
 
 # --- helpers -------------------------------------------------------------------------------
@@ -180,9 +182,15 @@ def conventional_reference(cycle, vehicle: Vehicle, tyre, rate_hz: float = CONVE
     ``m g l_f / 2L`` rear, alpha = gamma = 0). Returns ``(t_s, per-corner dict of
     (rolling_resistance_N, loss_power_W) arrays, per-corner energy_J dict)``.
     """
+    loads = vehicle.static_wheel_loads_N()
+    key = (id(cycle.time_s), id(cycle.speed_mps), loads["FL"], loads["RL"], id(tyre),
+           float(rate_hz), bool(exact))
+    got = _CONVENTIONAL.get(key)
+    if (got is not None and got[0] is cycle.time_s and got[1] is cycle.speed_mps
+            and got[2] is tyre):
+        return got[3]
     t = fine_grid(cycle.time_s, rate_hz)
     v = np.interp(t, cycle.time_s, cycle.speed_mps)
-    loads = vehicle.static_wheel_loads_N()
     # Both wheels of an axle have the same input (static load, zero angles): one row each.
     fz = np.array([[loads["FL"]], [loads["RL"]]])
     res = evaluate_tyre(tyre, fz, v[None, :], 0.0, 0.0, exact)
@@ -191,7 +199,20 @@ def conventional_reference(cycle, vehicle: Vehicle, tyre, rate_hz: float = CONVE
     loss = np.broadcast_to(res.loss_power_W, (2, t.size))[back]
     series = {c: (frr[i], loss[i]) for i, c in enumerate(CORNERS)}
     energy = {c: _trapz(loss[i], t) for i, c in enumerate(CORNERS)}
+    if not getattr(tyre, "stateful", False):
+        # kept for the next run with the same trace, static loads and tyre (every run of a
+        # study over alignments, temperatures and the thermal parameters shares it: a fifth
+        # of a half-car run); read-only, since every caller gets the same arrays
+        for x in (t, frr, loss):
+            x.setflags(write=False)
+        if len(_CONVENTIONAL) >= 8:
+            _CONVENTIONAL.pop(next(iter(_CONVENTIONAL)))
+        # the trace's arrays and the tyre are kept with the entry, so their ids stay theirs
+        _CONVENTIONAL[key] = (cycle.time_s, cycle.speed_mps, tyre, (t, series, energy))
     return t, series, energy
+
+
+_CONVENTIONAL: dict = {}
 
 
 def simulate_conventional(cycle, vehicle: Vehicle, tyre, alignment: Alignment,
@@ -242,7 +263,7 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
         soaked at the cycle's regulatory temperature). The ``conventional`` model is always
         ``"off"`` (it is the fixed-coefficient approach).
     """
-    from mjroll import __version__
+    from mjroll.resources import package_version
     from mjroll.tyre.thermal import ThermalConditions
 
     from mjroll import feasibility
@@ -259,12 +280,23 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
         conditions = ThermalConditions(mode="off")
     conditions = conditions.resolved(cyc.name)
     opts["thermal"] = conditions
+    # the tyre's thermal parameters (the vehicle file's [tyre.thermal], default the shipped)
+    opts["thermal_params"] = veh.tyre.thermal_params()
     allow = bool(opts.get("allow_infeasible"))
+    if cyc.duration_s > MAX_DURATION_S:
+        raise InputError(f"the trace lasts {cyc.duration_s / 3600:.4g} h; mjroll runs traces "
+                         f"up to {MAX_DURATION_S:g} s ({MAX_DURATION_S / 3600:.1f} h)",
+                         source=cyc.source or cyc.name)
     check_rate(cyc, opts.get("rate_hz"))
 
-    # Can the vehicle follow this trace at all? Checked before any work.
-    feas = feasibility.check_trace(cyc, veh, mu=feasibility.tyre_mu(tyre),
-                                   rrc=feasibility.tyre_rrc(tyre))
+    # Can the vehicle follow this trace at all? Checked before any work. On a route, on its
+    # grades, banks and curves, with the lower of the tyre's and the road's friction.
+    route = opts.get("route")
+    mu = feasibility.tyre_mu(tyre)
+    if route is not None and opts.get("route_mu") is not None:
+        mu = min(mu, float(opts["route_mu"]))
+    feas = feasibility.check_trace(cyc, veh, mu=mu, rrc=feasibility.tyre_rrc(tyre),
+                                   road=route)
     if not allow:
         feas.raise_if_infeasible()
     # The conventional reference first: it is independent of the model, and the tyre
@@ -324,11 +356,14 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
                for c in CORNERS)
 
     # Largest relative change of an axle's rolling resistance against the conventional one
-    # while moving (the paper's Fig. 12 figure of merit, "about 12 %").
+    # while moving (the paper's Fig. 12 figure of merit, "about 12 %"), with the tyres at
+    # their operating condition as the paper has them (a cold start's multiplier, tens of
+    # per cent, would otherwise be all it measures; docs/glossary.md).
     moving = ts["speed_target_mps"].to_numpy() > 1.0
     rr_dev = 0.0
+    at_op = operating_condition_series(ts)
     for a, b in (("FL", "FR"), ("RL", "RR")):
-        prop = (ts[f"rolling_resistance_{a}_N"] + ts[f"rolling_resistance_{b}_N"]).to_numpy()
+        prop = (at_op[f"rolling_resistance_{a}_N"] + at_op[f"rolling_resistance_{b}_N"])
         conv = (ts[f"rolling_resistance_conv_{a}_N"]
                 + ts[f"rolling_resistance_conv_{b}_N"]).to_numpy()
         ok = moving & (conv > 0)
@@ -367,17 +402,19 @@ def run_cycle(cycle, model: str = DEFAULT_MODEL, *, vehicle=None, tyre_model: st
     if conditions.enabled:
         t_th = time.perf_counter()
         summary.update(thermal_outcomes(ts, cyc, conditions, tyre, loss_J, conv_J,
-                                        precomputed=res.thermal))
+                                        precomputed=res.thermal,
+                                        params=opts["thermal_params"]))
         # time spent in the thermal model (the model's own share and the counterfactuals)
         summary["thermal_wall_time_s"] = (float(res.summary.get("thermal_wall_time_s", 0.0))
                                           + time.perf_counter() - t_th)
     else:
         summary["thermal_mode"] = "off"
+    summary.update(vs_conventional_by_cause(summary))
     for k, v in res.summary.items():
         summary.setdefault(k, v)
     _true_rate(summary, t)
     summary["wall_time_s"] = time.perf_counter() - t0
-    summary["mjroll_version"] = __version__
+    summary["mjroll_version"] = package_version()
     _check_finite(summary)
     return RunResult(summary=summary, timeseries=ts, vehicle=veh)
 
@@ -389,7 +426,7 @@ def _phase_key(name: str) -> str:
 
 
 def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
-                     precomputed: dict | None = None) -> dict:
+                     precomputed: dict | None = None, params=None) -> dict:
     """Cold start, warm start and thermal off for one run, the split by cause, per phase.
 
     The run itself is one of the three (its ``conditions.mode``, ``loss_J`` its own loss);
@@ -399,6 +436,7 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
     :func:`mjroll.tyre.thermal.integrate` (the vehicle's motion does not depend on the
     multiplier: the speed follows the trace). A counterfactual is the run's loss plus the
     difference of the two series integrals, so the run's own number is never re-estimated.
+    ``params``: the tyre's :class:`mjroll.tyre.thermal.ThermalParams` (default the shipped).
     """
     t = (precomputed["time_s"] if precomputed is not None and "time_s" in precomputed
          else ts["time_s"].to_numpy(dtype=float))
@@ -419,7 +457,8 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         n = t.size
         scale, f_t = np.ones((4, n)), np.ones((4, n))
         p_rr, p_oth, fz = np.empty((4, n)), np.empty((4, n)), np.empty((4, n))
-        ref = tm.iso_reference(tm.ThermalParams(), tm.iso_heat_W(tyre),
+        prm = params if params is not None else tm.DEFAULT_PARAMS
+        ref = tm.iso_reference(prm, tm.iso_heat_W(tyre),
                                float(tyre.pressure_exponent), conditions.rate_hz)
         for i, c in enumerate(CORNERS):
             scale[i] = ts[f"rr_scale_{c}"].to_numpy(dtype=float)
@@ -442,7 +481,7 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         ser = tm.integrate_modes(t, p_rr, p_oth, v, fz,
                                  [replace(conditions, mode=other, tyre_start_c=None)],
                                  tm.iso_heat_W(tyre), float(tyre.pressure_exponent),
-                                 full=[False])[0]
+                                 params=prm, full=[False])[0]
         seg = {mode: np.sum(seg_s * e_rr + e_oth, axis=0),
                other: np.sum(ser.segment_scale * e_rr + e_oth, axis=0),
                "off": np.sum(e_rr + e_oth, axis=0)}
@@ -498,6 +537,53 @@ def thermal_outcomes(ts, cycle, conditions, tyre, loss_J: float, conv_J: float,
         out["inflation_pressure_end_kPa"] = {
             c: float(ts[f"inflation_pressure_{c}_kPa"].iloc[-1]) for c in CORNERS}
     return out
+
+
+def operating_condition_series(ts) -> dict[str, np.ndarray]:
+    """Each wheel's rolling resistance and loss power as they are with the tyres at their
+    operating condition (thermal off: the multiplier s = 1), from a run's time series.
+
+    Without the thermal model's ``rr_scale_<w>`` columns the series are the run's own.
+    With them: ``F_rr / s`` and ``P - P_rr (1 - 1 / s)``, where ``P_rr = F_rr V cos(alpha)``
+    is the rolling part of the loss that the multiplier scales (docs/thermal.md, section 1),
+    the same estimate :func:`thermal_outcomes` integrates for the thermal-off loss of a run
+    that does not hand it over (the car's motion does not depend on the multiplier: the
+    speed follows the trace). Keys ``rolling_resistance_<w>_N``, ``loss_power_<w>_W``.
+    """
+    out = {}
+    v = np.abs(ts["speed_mps"].to_numpy(dtype=float)) if "rr_scale_FL" in ts else None
+    for c in CORNERS:
+        frr = ts[f"rolling_resistance_{c}_N"].to_numpy(dtype=float)
+        loss = ts[f"loss_power_{c}_W"].to_numpy(dtype=float)
+        if v is not None:
+            s = ts[f"rr_scale_{c}"].to_numpy(dtype=float)
+            rolling = frr * v * np.cos(np.radians(ts[f"slip_angle_{c}_deg"].to_numpy(dtype=float)))
+            frr = frr / s
+            loss = loss - rolling * (1.0 - 1.0 / s)
+        out[f"rolling_resistance_{c}_N"] = frr
+        out[f"loss_power_{c}_W"] = loss
+    return out
+
+
+def vs_conventional_by_cause(summary: dict) -> dict:
+    """The run's difference from the conventional approach split by cause [J]:
+    ``loads_and_alignment`` (the thermal-off loss minus the conventional: dynamic loads,
+    toe, camber, the vehicle model; the paper's difference), then the tyre temperature and
+    the inflation pressure of the run's own thermal mode (cold or warm start; zero with the
+    thermal model off). Also ``thermal_off_vs_conventional_rel``, the paper's relative
+    difference, whatever the run's thermal mode. docs/glossary.md names the levels."""
+    conv = summary["rolling_loss_conventional_J"]
+    mode = summary.get("thermal_mode", "off")
+    off = summary.get("rolling_loss_thermal_off_J", summary["rolling_loss_J"])
+    cause = summary.get(f"{mode}_extra_by_cause_J") or {}
+    return {
+        "thermal_off_vs_conventional_rel": off / conv - 1.0 if conv else 0.0,
+        "rolling_loss_vs_conventional_by_cause_J": {
+            "loads_and_alignment": off - conv,
+            "temperature": float(cause.get("temperature", 0.0)),
+            "pressure": float(cause.get("pressure", 0.0)),
+        },
+    }
 
 
 def _true_rate(summary: dict, t: np.ndarray) -> None:
@@ -558,10 +644,24 @@ def write_outputs(result: RunResult, out_dir: str | Path) -> dict[str, Path]:
     return paths
 
 
-# --- routes (issue 15) -------------------------------------------------------------------------
+# --- routes -------------------------------------------------------------------------
 #: The half-car drives a route only if it is straight to this curvature (radius 10 km: at
 #: 30 m/s a lateral acceleration of 0.09 m/s^2, what a GPS track's smoothing leaves of noise).
 HALFCAR_MAX_CURVATURE_1PM = 1e-4
+
+
+def check_route_model(rt, model: str) -> None:
+    """What a model cannot drive on a route, as an :class:`InputError` before any work:
+    the half-car no curves (no lateral dynamics, no roll)."""
+    if str(model).lower() != "halfcar":
+        return
+    k = np.abs(rt.curvature_1pm)
+    if k.size and float(k.max()) > HALFCAR_MAX_CURVATURE_1PM:
+        i = int(np.argmax(k))
+        raise InputError(
+            f"{rt.where(i * rt.ds_m)}: radius {1.0 / float(k[i]):.0f} m; the half-car has "
+            "no lateral dynamics and no roll and cannot drive curves (use --model "
+            "multibody, or a straight route)", source=rt.source or rt.name)
 
 
 def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
@@ -595,19 +695,13 @@ def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
         raise InputError("the conventional model has no road (it is the flat-road reference "
                          "every run reports beside its model); use --model multibody or "
                          "halfcar on a route", source=rt.source or rt.name)
-    if key == "halfcar":
-        k = np.abs(rt.curvature_1pm)
-        if k.size and float(k.max()) > HALFCAR_MAX_CURVATURE_1PM:
-            i = int(np.argmax(k))
-            raise InputError(
-                f"{rt.where(i * rt.ds_m)}: radius {1.0 / float(k[i]):.0f} m; the half-car has "
-                "no lateral dynamics and no roll and cannot drive curves (use --model "
-                "multibody, or a straight route)", source=rt.source or rt.name)
+    check_route_model(rt, key)
     cyc = route_cycle(rt, cycle, speed_limit_kmh=speed_limit_kmh,
                       a_lat_mps2=A_LAT_COMFORT_MPS2 if a_lat_mps2 is None else a_lat_mps2)
     grip = check_grip(rt, cyc, MU_DRY if mu is None else mu,
                       raise_error=not opts.get("allow_infeasible"))
     opts["route"] = rt
+    opts["route_mu"] = grip.mu
     res = run_cycle(cyc, model, options=opts, **kw)
     s = res.summary
     s["route_grip_mu_required_max"] = grip.max_mu_required
@@ -617,4 +711,27 @@ def run_route(route, model: str = DEFAULT_MODEL, *, cycle=None,
     s.setdefault("route_source", rt.source)
     s.setdefault("route_length_m", rt.length_m)
     res.route = rt
+    return res
+
+
+def run_cycle_on_road(cycle, model: str = DEFAULT_MODEL, *, roughness: str | None = None,
+                      seed: int = 1, surface=None, track_m: float = 1.6,
+                      mu: float | None = None, iri_m_per_km: float | None = None,
+                      options: Mapping[str, Any] | None = None, **kw) -> RunResult:
+    """Drive ``cycle`` on a straight flat road of its length
+    (:func:`mjroll.road.cycle_road`) with an ISO 8608 surface (``roughness``, ``seed``,
+    ``track_m``) or a surface file (``surface``), scaled to ``iri_m_per_km`` if given, its grip checked at ``mu``
+    (:func:`run_route`). The summary's ``cycle_road`` says what road the cycle was driven
+    on. Other keywords go to :func:`run_route`."""
+    from mjroll.road import cycle_road
+    from mjroll.road.route import MU_DRY
+
+    cyc = resolve_cycle(cycle)
+    road = cycle_road(cyc, roughness=roughness, seed=seed, surface=surface, track_m=track_m,
+                      iri_m_per_km=iri_m_per_km)
+    res = run_route(road, model, cycle=cyc, mu=mu, options=options, **kw)
+    surf = road.surface.source if road.surface is not None else "smooth"
+    res.summary["cycle_road"] = (
+        f"{cyc.name} on {road.source} ({surf}), the grip checked at mu "
+        f"{MU_DRY if mu is None else mu:.2f}")
     return res

@@ -48,12 +48,13 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from mjroll import __version__
 from mjroll.errors import InputError, MjrollError
-from mjroll.output import check_output_dir, transaction, write_csv, write_json, write_parquet
-from mjroll.resources import code_fingerprint
+from mjroll.output import (check_output_dir, rounded, transaction, write_csv, write_json,
+                           write_parquet)
+from mjroll.resources import code_fingerprint, package_version
 
 # What made a result: the version and a fingerprint of the code and data that ran.
+__version__ = package_version()
 BUILD = f"{__version__}+code.{code_fingerprint()[:16]}"
 
 WHEELS = ("FL", "FR", "RL", "RR")
@@ -114,6 +115,10 @@ class RunSpec:
     mjroll_version: str
     keep_timeseries: bool = False
     thermal: str = "cold"              # tyre thermal mode: cold, warm, off
+    # the run's 1 s loss-power series in its record (the paper's Fig. 14 reads it); a study
+    # that needs only the summaries leaves it out (it costs the driving process a Parquet
+    # file a run)
+    keep_loss_series: bool = True
     ambient_c: float | None = None     # None: the cycle's regulatory temperature
     cycle_obj: Any = dataclasses.field(default=None, compare=False, repr=False)
     vehicle_obj: Any = dataclasses.field(default=None, compare=False, repr=False)
@@ -384,18 +389,31 @@ def run_spec(spec: RunSpec):
 
 
 def loss_power_series(timeseries: pd.DataFrame) -> pd.DataFrame:
-    """Rolling-loss power (total, front axle, rear axle) as 1 s means, W.
+    """Rolling-loss power (total, front axle, rear axle) as 1 s means, W; for a run with
+    the thermal model also the total at the tyres' operating condition
+    (``loss_power_thermal_off_W``, :func:`mjroll.run.operating_condition_series`: the
+    paper's figures are drawn with it).
 
     The mean over each second is the difference of the cumulative loss energy (trapezoidal
     integral of the sampled power) at whole seconds, so the series integrates to the same
     energy as the time series whatever its sample rate.
     """
+    from mjroll.run import operating_condition_series
+
     t = timeseries["time_s"].to_numpy(dtype=float)
     out = {}
     edges = np.arange(math.ceil(t[0]), math.floor(t[-1]) + 1, dtype=float)
-    for name, wheels in (("loss_power_W", WHEELS), ("loss_power_front_W", WHEELS[:2]),
-                         ("loss_power_rear_W", WHEELS[2:])):
-        p = sum(timeseries[f"loss_power_{w}_W"].to_numpy(dtype=float) for w in wheels)
+    columns = {f"loss_power_{w}_W": timeseries[f"loss_power_{w}_W"].to_numpy(dtype=float)
+               for w in WHEELS}
+    parts = [("loss_power_W", "loss_power_{}_W", WHEELS),
+             ("loss_power_front_W", "loss_power_{}_W", WHEELS[:2]),
+             ("loss_power_rear_W", "loss_power_{}_W", WHEELS[2:])]
+    if "rr_scale_FL" in timeseries:
+        op = operating_condition_series(timeseries)
+        columns.update({f"off_{w}": op[f"loss_power_{w}_W"] for w in WHEELS})
+        parts.append(("loss_power_thermal_off_W", "off_{}", WHEELS))
+    for name, pattern, wheels in parts:
+        p = sum(columns[pattern.format(w)] for w in wheels)
         energy = np.concatenate(([0.0], np.cumsum(0.5 * (p[1:] + p[:-1]) * np.diff(t))))
         out[name] = np.diff(np.interp(edges, t, energy)) / np.diff(edges)
     return pd.DataFrame({"time_s": edges[:-1], **out})
@@ -417,15 +435,26 @@ def execute(spec: RunSpec, runner: str | Callable = "mjroll.sweep:run_spec") -> 
             )
         result = _resolve(runner)(spec)
         summary = _jsonable(result.summary)
-        outcome = {
-            "key": spec.key, "status": "ok", "summary": summary,
-            "loss_power": loss_power_series(result.timeseries),
-        }
+        outcome = {"key": spec.key, "status": "ok", "summary": summary}
+        if spec.keep_loss_series:
+            outcome["loss_power"] = loss_power_series(result.timeseries)
         if spec.keep_timeseries:
             outcome["timeseries"] = result.timeseries
         return outcome
     except Exception as exc:  # noqa: BLE001 - a failed run is recorded, not raised
         return _failure(spec, exc)
+
+
+def execute_batch(specs: Sequence[RunSpec], runner: str | Callable = "mjroll.sweep:run_spec"
+                  ) -> list[dict]:
+    """:func:`execute` of several runs in turn, as one task: short runs (a half-car run takes
+    tens of milliseconds) travel to a worker and back together, and whatever the runner
+    keeps from run to run in the worker (a tyre table, a trace's states) serves them all."""
+    return [execute(spec, runner) for spec in specs]
+
+
+def _batches(specs: Sequence[RunSpec], batch: int) -> list[list[RunSpec]]:
+    return [list(specs[i:i + batch]) for i in range(0, len(specs), batch)]
 
 
 def _resolve(runner: str | Callable) -> Callable:
@@ -469,7 +498,7 @@ def _run_inline(specs: Sequence[RunSpec], runner) -> Iterator[tuple[RunSpec, dic
 
 
 def _run_processes(
-    specs: Sequence[RunSpec], runner, workers: int, tick=None
+    specs: Sequence[RunSpec], runner, workers: int, tick=None, batch: int = 1
 ) -> Iterator[tuple[RunSpec, dict]]:
     from mjroll.workers import WorkerDied, WorkerPool
 
@@ -478,10 +507,18 @@ def _run_processes(
     models = tuple(sorted({s.model for s in specs}))
     with WorkerPool(workers, init_args=(models,)) as pool:
         try:
-            for spec, ok, value in pool.imap_unordered(
-                    execute, specs, args=lambda s: (s, runner), tick=tick):
-                yield spec, value if ok else _failure(
-                    spec, RuntimeError(f"worker process failed: {value}"))
+            if batch <= 1:
+                for spec, ok, value in pool.imap_unordered(
+                        execute, specs, args=lambda s: (s, runner), tick=tick):
+                    yield spec, value if ok else _failure(
+                        spec, RuntimeError(f"worker process failed: {value}"))
+                return
+            for chunk, ok, value in pool.imap_unordered(
+                    execute_batch, _batches(specs, batch), args=lambda b: (b, runner),
+                    tick=tick):
+                for i, spec in enumerate(chunk):
+                    yield spec, value[i] if ok else _failure(
+                        spec, RuntimeError(f"worker process failed: {value}"))
         except WorkerDied as exc:
             raise MjrollError(f"the sweep's worker processes cannot start: {exc}") from None
 
@@ -574,7 +611,7 @@ def connect_dask(address: str):
 
 
 def _run_dask(
-    specs: Sequence[RunSpec], runner, client
+    specs: Sequence[RunSpec], runner, client, batch: int = 1
 ) -> Iterator[tuple[RunSpec, dict]]:
     from distributed import as_completed as dask_as_completed
 
@@ -583,18 +620,28 @@ def _run_dask(
         # Unique task keys: a scheduler shared with earlier sweeps must not hand back an
         # old (possibly failed) task's result.
         tag = uuid.uuid4().hex[:8]
-        futures = {
-            client.submit(execute, spec, runner, key=f"mjroll-run-{spec.key}-{tag}",
-                          pure=False, retries=0): spec
-            for spec in specs
-        }
+        if batch <= 1:
+            futures = {
+                client.submit(execute, spec, runner, key=f"mjroll-run-{spec.key}-{tag}",
+                              pure=False, retries=0): [spec]
+                for spec in specs
+            }
+        else:
+            futures = {
+                client.submit(execute_batch, chunk, runner,
+                              key=f"mjroll-batch-{chunk[0].key}-{tag}", pure=False,
+                              retries=0): chunk
+                for chunk in _batches(specs, batch)
+            }
         for fut in dask_as_completed(list(futures), loop=client.loop):
-            spec = futures[fut]
+            chunk = futures[fut]
             try:
-                outcome = fut.result()
+                value = fut.result()
+                outcomes = [value] if batch <= 1 else value
             except Exception as exc:  # noqa: BLE001 - KilledWorker, lost connection, ...
-                outcome = _failure(spec, RuntimeError(f"Dask task failed: {exc!r}"))
-            yield spec, outcome
+                outcomes = [_failure(spec, RuntimeError(f"Dask task failed: {exc!r}"))
+                            for spec in chunk]
+            yield from zip(chunk, outcomes)
     finally:
         if futures:
             client.cancel(list(futures))
@@ -655,7 +702,8 @@ def write_record(out_dir: Path, spec: RunSpec, outcome: dict) -> dict:
     }
     with transaction():   # a run's files appear together, run.json last
         if outcome["status"] == "ok":
-            write_parquet(rdir / LOSS_SERIES_NAME, outcome["loss_power"])
+            if "loss_power" in outcome:
+                write_parquet(rdir / LOSS_SERIES_NAME, outcome["loss_power"])
             if "timeseries" in outcome:
                 from mjroll import run
 
@@ -664,6 +712,9 @@ def write_record(out_dir: Path, spec: RunSpec, outcome: dict) -> dict:
             record["summary"] = outcome["summary"]
         else:
             record.update({k: outcome[k] for k in ("error", "error_type", "traceback_tail")})
+        # the record as written (floats rounded as in every JSON file): a finished sweep's
+        # table and a resumed one's, read back from run.json, hold the same numbers
+        record = rounded(record)
         write_json(rdir / RECORD_NAME, record)
     return record
 
@@ -711,6 +762,7 @@ def run_sweep(
     progress: Callable[[int, int, int], None] | None = None,
     log: Callable[[str], None] | None = None,
     force: bool = False,
+    batch: int = 1,
 ) -> SweepResult:
     """Run every spec not already finished in ``out_dir``; write records and results tables.
 
@@ -720,7 +772,9 @@ def run_sweep(
     scheduler (``tcp://host:port``); the runs go there instead. ``progress(done, total,
     failed)`` is called after each run; ``log(message)`` for what the sweep decides (skips).
     ``force`` re-runs finished runs too (the key holds the mjroll version, not the code, so
-    a development build needs it after a change).
+    a development build needs it after a change). ``batch``: runs per task (a worker
+    process or a Dask task runs that many in turn, :func:`execute_batch`; for runs much
+    shorter than a task's round trip); each run's record is still written as it arrives.
     Returns a :class:`SweepResult`; a failed run is recorded with its error and does not
     stop the others.
     """
@@ -751,14 +805,15 @@ def run_sweep(
         outcomes: Iterable = ()
     elif scheduler:
         # connected before anything is written: a bad address leaves nothing behind
-        outcomes = _run_dask(order, runner, connect_dask(scheduler))
+        outcomes = _run_dask(order, runner, connect_dask(scheduler), batch)
     else:
         n = workers if workers is not None else default_workers(todo)
         if n < 1:
             raise InputError(f"must be at least 1, got {n}", source="--workers")
-        n = min(n, len(todo))
+        n = min(n, -(-len(todo) // max(1, batch)))
         outcomes = (_run_inline(order, runner) if n == 1 else
-                    _run_processes(order, runner, n, tick=getattr(progress, "tick", None)))
+                    _run_processes(order, runner, n, tick=getattr(progress, "tick", None),
+                                   batch=batch))
 
     failed = []
     done = 0

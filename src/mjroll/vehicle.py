@@ -11,12 +11,16 @@ Stensson Trigell (2017), Tables 2, 3 and 5. A user file has the same layout::
     [axle.rear]   same as [axle.front]
     [wheel]       spin_inertia_kgm2, unloaded_radius_m                      (optional)
     [tyre]        model (optional), [tyre.params] keyword arguments of mjroll.tyre.get_model
+    [tyre.thermal] h0_W_per_m2K, convection_factor, tyre_mass_kg,
+                  tyre_specific_heat_J_per_kgK, inner_h_W_per_m2K                (optional:
+                  the tyre thermal model's parameters, :data:`THERMAL_KEYS`; default
+                  mjroll.tyre.thermal.ThermalParams)
     [driveline]   driven_axle ("front" | "rear" | "all"), brake_front_share (optional)
     [powertrain]  max_power_W, max_wheel_torque_Nm, driveline_efficiency    (optional)
     [aero]        enabled (bool), cda_m2, air_density_kgpm3                 (optional)
     [suspension]  model ("compliant" | "rigid"), rack_stiffness_N_per_m,
-                  anti_roll_bar_front_Nm_per_deg, anti_roll_bar_rear_Nm_per_deg (optional;
-                  the multibody model's, issue 12)
+                  anti_roll_bar_front_Nm_per_deg, anti_roll_bar_rear_Nm_per_deg,
+                  steering_ratio (optional; the multibody model's)
     [suspension.bushings.<axle>.<NAME>]  overrides of one bushing or link of
                   ``mjroll.multibody.hardpoints.BUSHINGS`` (optional): arm bushings
                   (front LCA_F, LCA_B; rear LCA_F, LCA_B, UCA_F, UCA_B) take radial_N_per_m,
@@ -69,9 +73,17 @@ class TyreSpec:
     model: str
     params: tuple[tuple[str, Any], ...] = ()
     unloaded_radius_m: float = 0.367
+    #: overrides of the thermal model's parameters ([tyre.thermal]), sorted (key, value)
+    thermal: tuple[tuple[str, float], ...] = ()
 
     def kwargs(self) -> dict[str, Any]:
         return dict(self.params)
+
+    def thermal_params(self):
+        """The :class:`mjroll.tyre.thermal.ThermalParams` of this tyre: the shipped ones
+        with the ``[tyre.thermal]`` overrides (one instance per distinct set in a process,
+        so the thermal model's kept parts, found by the parameters' identity, are shared)."""
+        return thermal_params(self.thermal)
 
 
 @dataclass(frozen=True)
@@ -120,7 +132,7 @@ _BUSHING_KEYS = {
 }
 _SUSPENSION = {"model": "str", "rack_stiffness_N_per_m": "pos",
                "anti_roll_bar_front_Nm_per_deg": "nonneg",
-               "anti_roll_bar_rear_Nm_per_deg": "nonneg"}
+               "anti_roll_bar_rear_Nm_per_deg": "nonneg", "steering_ratio": "pos"}
 
 
 @dataclass(frozen=True)
@@ -129,7 +141,10 @@ class SuspensionSpec:
 
     ``bushings`` is a tuple of ``(axle, name, key, value)`` with the vehicle file's keys
     (hashable); :meth:`overrides` gives the dict :func:`mjroll.multibody.model.load_model`
-    takes (None when nothing is overridden).
+    takes (None when nothing is overridden). ``steering_ratio`` (steering-wheel angle over
+    the mean road-wheel angle, -; None: the model's 16:1) is not part of the MJCF: the
+    steering (:class:`mjroll.multibody.steering.RackSteering`), the driver's lateral
+    controller and the K&C report take it from here.
     """
 
     model: str = "compliant"
@@ -137,6 +152,7 @@ class SuspensionSpec:
     anti_roll_bar_front_Nm_per_deg: float | None = None
     anti_roll_bar_rear_Nm_per_deg: float | None = None
     bushings: tuple = ()
+    steering_ratio: float | None = None
 
     def overrides(self) -> dict | None:
         out: dict = {}
@@ -157,7 +173,7 @@ class SuspensionSpec:
     def to_dict(self) -> dict:
         d: dict = {"model": self.model}
         for k in ("rack_stiffness_N_per_m", "anti_roll_bar_front_Nm_per_deg",
-                  "anti_roll_bar_rear_Nm_per_deg"):
+                  "anti_roll_bar_rear_Nm_per_deg", "steering_ratio"):
             if getattr(self, k) is not None:
                 d[k] = getattr(self, k)
         if self.bushings:
@@ -249,7 +265,8 @@ class Vehicle:
                 "spin_inertia_kgm2": self.wheel_spin_inertia_kgm2,
                 "unloaded_radius_m": self.tyre.unloaded_radius_m,
             },
-            "tyre": {"model": self.tyre.model, "params": self.tyre.kwargs()},
+            "tyre": {"model": self.tyre.model, "params": self.tyre.kwargs(),
+                     **({"thermal": dict(self.tyre.thermal)} if self.tyre.thermal else {})},
             "driveline": {
                 "driven_axle": self.driven_axle,
                 "brake_front_share": self.brake_front_share,
@@ -297,6 +314,8 @@ class Vehicle:
         table("wheel", d["wheel"])
         table("tyre", {"model": d["tyre"]["model"]})
         table("tyre.params", d["tyre"]["params"])
+        if d["tyre"].get("thermal"):
+            table("tyre.thermal", d["tyre"]["thermal"])
         table("driveline", d["driveline"])
         table("powertrain", d["powertrain"])
         table("aero", d["aero"])
@@ -333,6 +352,24 @@ _DRIVELINE = {"driven_axle": "axle", "brake_front_share": "share"}
 _POWERTRAIN = {"max_power_W": "pos", "max_wheel_torque_Nm": "pos",
                "driveline_efficiency": "share"}
 _AERO = {"enabled": "bool", "cda_m2": "nonneg", "air_density_kgpm3": "pos"}
+#: [tyre.thermal] keys (fields of mjroll.tyre.thermal.ThermalParams) and the range each must
+#: lie in: a value outside is a typo or a unit mistake (the shipped value and its source:
+#: docs/thermal.md sec. 2; the uncertainty ranges a study uses: docs/sensitivity.md).
+THERMAL_KEYS = {
+    # radiation alone is 4 eps sigma T^3 = 5-7 W/(m^2 K) near ambient; free convection
+    # of gases 2-25 W/(m^2 K) (Incropera et al. 2007, Table 1.1)
+    "h0_W_per_m2K": (1.0, 50.0),
+    # multiplier on the flat-plate coefficient beta of h = h0 + beta V^0.8
+    "convection_factor": (0.25, 4.0),
+    # a passenger or light-truck tyre of this size: 12.5-14.5 kg; beyond 5-30 kg it is
+    # another tyre
+    "tyre_mass_kg": (5.0, 30.0),
+    # steel 460, elastomers 1800-2000 J/(kg K) (Incropera Table A.3): a tyre's composite
+    # lies between
+    "tyre_specific_heat_J_per_kgK": (500.0, 2500.0),
+    "inner_h_W_per_m2K": (1.0, 200.0),
+}
+
 _TOP = ("name", "body", "axle", "wheel", "tyre", "driveline", "powertrain", "aero", "suspension")
 
 #: Plausible range of each number [low, high] (by the key's last part): outside it the value
@@ -343,7 +380,10 @@ BOUNDS = {
     "ixx_kgm2": (1.0, 1e6), "iyy_kgm2": (1.0, 1e6), "izz_kgm2": (1.0, 1e6),
     "cg_height_m": (0.1, 3.0),
     "cg_to_front_axle_m": (0.1, 10.0), "cg_to_rear_axle_m": (0.1, 10.0),
-    "stiffness_N_per_m": (1e3, 1e7),         # per wheel: cars 15-60 kN/m, trucks ~1 MN/m
+    # per wheel, k = m_corner (2 pi f_ride)^2: a 100 kg corner at 0.5 Hz (1 kN/m) to a 6 t
+    # truck corner at 6.5 Hz (10 MN/m); passenger cars ride at 1-1.5 Hz, 15-60 kN/m
+    # (Gillespie 1992, Fundamentals of Vehicle Dynamics, ch. 5)
+    "stiffness_N_per_m": (1e3, 1e7),
     "damping_Ns_per_m": (0.0, 1e6),
     "unsprung_mass_kg": (0.0, 2000.0),
     "track_m": (0.5, 3.5),
@@ -354,6 +394,30 @@ BOUNDS = {
     "max_power_W": (1e3, 2e6),
     "max_wheel_torque_Nm": (10.0, 1e6),
     "driveline_efficiency": (0.3, 1.0),
+    # [suspension]: the multibody model's elastic elements (docs/kc.md, "Plausible ranges").
+    # Each range holds the published passenger-car magnitudes (a D-segment car's hydraulic
+    # control-arm bushing 0.8-1.5 kN/mm radially) and the model's own values (0.5-12 kN/mm
+    # radial, 0.6-9 kN/mm axial, 100-1 200 N m/rad) with a margin; the K&C rig (mjroll kc)
+    # was measured to converge with every key at its low end at once, and at its high end
+    # at once: beyond them a value is a typo or a unit mistake (N/mm for N/m).
+    # The strut top mount's 0.23 kN/mm lumps the mount, the damper rod's bending and the
+    # tower (docs/kc.md); the rear lower arm's 0.25-0.28 kN/mm axially stand in for the
+    # subframe mounts, and the compliance study takes them to 0.75 x.
+    "radial_N_per_m": (1e5, 3e7),            # arm bushings, strut top mount
+    "axial_N_per_m": (1e5, 3e7),             # arm bushings, tie rod, toe link
+    "conical_Nm_per_rad": (10.0, 1e4),
+    "torsional_Nm_per_rad": (10.0, 3e3),
+    # rack against the held steering wheel: 4 kN/mm shipped (an EPS torsion bar of about
+    # 2 N m/deg and the housing's mounts in series); 0.1-30 kN/mm
+    "rack_stiffness_N_per_m": (1e5, 3e7),
+    # roll stiffness of one axle's bar: none, up to 10 kN m/deg (a race-car setup tool
+    # warns of a "very stiff" bar at 8.7 kN m/deg: Applied Racing Dynamics, "Anti-Roll
+    # Bars"); the shipped SUV's 800 / 130 N m/deg beside springs of 369 / 626 N m/deg
+    "anti_roll_bar_front_Nm_per_deg": (0.0, 1e4),
+    "anti_roll_bar_rear_Nm_per_deg": (0.0, 1e4),
+    # steering-wheel angle over road-wheel angle: passenger cars 12-20:1, around 16:1
+    # (Milliken Research Associates; docs/kc.md), generous either side like the others
+    "steering_ratio": (8.0, 30.0),
 }
 
 
@@ -467,7 +531,7 @@ def vehicle_from_dict(data: dict, source: str = "<dict>", base: Vehicle | None =
                      required=base is None)
 
     tyre_tab = r.table(data, "tyre", required=base is None)
-    r.check_keys(tyre_tab, "tyre.", ("model", "params"))
+    r.check_keys(tyre_tab, "tyre.", ("model", "params", "thermal"))
     model = r.value(tyre_tab, "tyre.", "model", "str",
                     default=base.tyre.model if base else None, required=base is None)
     model = model.lower()
@@ -479,7 +543,18 @@ def vehicle_from_dict(data: dict, source: str = "<dict>", base: Vehicle | None =
         if isinstance(v, dict):
             r.fail(f"tyre.params.{k}", "must be a value, not a table")
     params = _check_tyre_params(r, model, params)
-    tyre = TyreSpec(model=model, params=tuple(sorted(params.items())), unloaded_radius_m=radius)
+    thermal_tab = r.table(tyre_tab, "tyre.thermal", required=False)
+    r.check_keys(thermal_tab, "tyre.thermal.", THERMAL_KEYS)
+    thermal = dict(base.tyre.thermal) if base is not None else {}
+    for k in thermal_tab:
+        v = r.value(thermal_tab, "tyre.thermal.", k, "pos")
+        lo, hi = THERMAL_KEYS[k]
+        if not lo <= v <= hi:
+            r.fail(f"tyre.thermal.{k}", f"{v:g} is outside the plausible range {lo:g}..{hi:g} "
+                   "for this tyre (a typo or a unit mistake?)")
+        thermal[k] = v
+    tyre = TyreSpec(model=model, params=tuple(sorted(params.items())), unloaded_radius_m=radius,
+                    thermal=tuple(sorted(thermal.items())))
 
     drive = r.table(data, "driveline", required=base is None)
     r.check_keys(drive, "driveline.", _DRIVELINE)
@@ -587,6 +662,24 @@ def _check_tyre_model(r: _Reader, model: str) -> None:
         r.fail("tyre.model", f"unknown tyre model {model!r} (known: {', '.join(MODEL_NAMES)})")
 
 
+_THERMAL_PARAMS: dict = {}
+
+
+def thermal_params(overrides: tuple = ()):
+    """The :class:`mjroll.tyre.thermal.ThermalParams` with ``overrides`` (sorted ``(key,
+    value)`` pairs of :data:`THERMAL_KEYS`), one instance per distinct set in this process."""
+    got = _THERMAL_PARAMS.get(overrides)
+    if got is None:
+        from mjroll.tyre.thermal import DEFAULT_PARAMS
+
+        got = (DEFAULT_PARAMS if not overrides
+               else replace(DEFAULT_PARAMS, **dict(overrides)))
+        if len(_THERMAL_PARAMS) >= 256:
+            _THERMAL_PARAMS.pop(next(iter(_THERMAL_PARAMS)))
+        _THERMAL_PARAMS[overrides] = got
+    return got
+
+
 _DEFAULT: Vehicle | None = None
 
 
@@ -689,7 +782,7 @@ class Alignment:
         return self.camber_front_rad if corner[0] == "F" else self.camber_rear_rad
 
     def tyre_angles_rad(self, corner: str) -> tuple[float, float]:
-        """(slip angle, inclination) in the tyre's own frame for a corner (PREAMBLE mapping).
+        """(slip angle, inclination) in the tyre's own frame for a corner.
 
         Left wheels: alpha = -toe, gamma = +camber; right wheels: alpha = +toe,
         gamma = -camber. Toe-in on the left wheel points it to the right of its travel,

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import math
-import re
 import sys
 from pathlib import Path
 
@@ -63,12 +62,39 @@ def alignment_from_args(args):
         camber_rear_deg=pick(args.camber_rear, args.camber))
 
 
-def default_out_dir(cycle: str, suffix: str) -> Path:
-    """``runs/<cycle>_<suffix>``, the cycle named by its built-in name or its file's stem."""
-    stem = Path(cycle).stem if ("/" in cycle or cycle.lower().endswith((".csv", ".gpx", ".crg"))
-                               ) else cycle
-    stem = re.sub(r"[^A-Za-z0-9_.-]+", "_", stem.lower())
-    return Path("runs") / f"{stem}_{suffix}"
+def print_json(obj) -> None:
+    """Print ``obj`` as a command's JSON output (``--json``: the only thing on stdout), in
+    the form of every JSON file mjroll writes (:func:`mjroll.output.json_text`)."""
+    from mjroll.output import json_text
+
+    print(json_text(obj))
+
+
+def add_plot_option(p, what: str, default: str) -> None:
+    """``--plot [FILE]``, the same in every command that draws on request: without FILE the
+    figures go to ``default`` (the command's default location); FILE (.png, .pdf or .svg)
+    is the figure, or with several figures the stem of each (``out.png`` ->
+    ``out_fig08_body_dynamics.png``, ...: :func:`mjroll.output.figures_as`)."""
+    p.add_argument("--plot", nargs="?", const="", default=None, metavar="FILE",
+                   help=f"draw {what}: into FILE (.png, .pdf or .svg) if given, else {default}")
+
+
+def plot_file(args, option: str = "--plot"):
+    """The checked FILE of ``--plot FILE`` (:func:`mjroll.output.check_output_file`), or
+    None when ``--plot`` has no value or is not given."""
+    from mjroll.output import FIGURE_SUFFIXES, check_output_file
+
+    value = getattr(args, "plot", None)
+    if not value:
+        return None
+    return check_output_file(value, option, FIGURE_SUFFIXES)
+
+
+def report_written(paths) -> None:
+    """A line ``wrote PATH`` on stdout for each file a command wrote (results and these
+    lines share stdout in every command; progress goes to stderr)."""
+    for p in paths:
+        print(f"wrote {p}")
 
 
 def out_dir(option: str | None, default: Path, name: str = "--out") -> Path:
@@ -178,16 +204,38 @@ def _temperature(bounds):
     return parse
 
 
+#: Cold inflation pressures a run accepts (mjroll.tyre.thermal.ThermalConditions).
+SET_PRESSURE_LIMITS_KPA = (50.0, 600.0)
+
+
+def _pressure(text: str) -> float:
+    lo, hi = SET_PRESSURE_LIMITS_KPA
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number: {text!r}") from None
+    if not math.isfinite(v) or not lo <= v <= hi:
+        raise argparse.ArgumentTypeError(f"{text} kPa is outside {lo:g}..{hi:g} kPa")
+    return v
+
+
 def add_thermal_options(p: argparse.ArgumentParser) -> None:
-    """``--ambient-c``, ``--tyre-start-c``, ``--warm-start``, ``--thermal on|off``."""
+    """``--ambient-c``, ``--tyre-start-c``, ``--set-pressure-kpa``, ``--warm-start``,
+    ``--thermal on|off``."""
     p.add_argument("--ambient-c", type=_temperature(AMBIENT_LIMITS_C), metavar="DEGC",
                    help="ambient (air and road) temperature (default: the cycle's regulatory "
                    "test temperature: 23 degC WLTC, 25 degC NEDC and the EPA cycles)")
     p.add_argument("--tyre-start-c", type=_temperature(TYRE_START_LIMITS_C), metavar="DEGC",
                    help="temperature of the soaked tyres at the start (default: the ambient)")
+    p.add_argument("--set-pressure-kpa", type=_pressure, metavar="KPA",
+                   help="cold inflation pressure (gauge) the soaked tyres are set to at their "
+                   f"start temperature, {SET_PRESSURE_LIMITS_KPA[0]:g}..."
+                   f"{SET_PRESSURE_LIMITS_KPA[1]:g} kPa (default 210, the ISO 28580 test "
+                   "pressure of a standard-load tyre)")
     p.add_argument("--warm-start", action="store_true",
-                   help="start with the tyres in their ISO 28580 warm-up state (today's "
-                   "behaviour at the start)")
+                   help="start with the tyres in their ISO 28580 warm-up state (their "
+                   "rolling-resistance multiplier 1 at the start; they then follow the "
+                   "cycle and the ambient)")
     p.add_argument("--thermal", choices=("on", "off"), default="on",
                    help="tyre temperature and pressure model (off: the paper's constant "
                    "operating condition; default on)")
@@ -200,23 +248,61 @@ def thermal_from_args(args):
 
     if args.thermal == "off":
         for name, flag in (("ambient_c", "--ambient-c"), ("tyre_start_c", "--tyre-start-c"),
+                           ("set_pressure_kpa", "--set-pressure-kpa"),
                            ("warm_start", "--warm-start")):
-            if getattr(args, name):
+            if getattr(args, name, None) is not None and getattr(args, name) is not False:
                 raise InputError("has no effect with --thermal off", source=flag)
         return ThermalConditions(mode="off")
     if args.warm_start and args.tyre_start_c is not None:
         raise InputError("a warm start has the ISO 28580 tyre state; give one of "
                          "--warm-start and --tyre-start-c", source="--tyre-start-c")
+    pressure = getattr(args, "set_pressure_kpa", None)
+    if args.warm_start and pressure is not None:
+        raise InputError("a warm start has the ISO 28580 tyre state (210 kPa set at 25 degC); "
+                         "give one of --warm-start and --set-pressure-kpa",
+                         source="--set-pressure-kpa")
+    extra = {} if pressure is None else {"set_pressure_kPa": pressure}
     return ThermalConditions(mode="warm" if args.warm_start else "cold",
-                             ambient_c=args.ambient_c, tyre_start_c=args.tyre_start_c)
+                             ambient_c=args.ambient_c, tyre_start_c=args.tyre_start_c, **extra)
 
 
 # --- routes (mjroll road show, mjroll run ROUTE) ----------------------------------------------
+def seed_number(text: str) -> int:
+    """An argparse type: a seed, an integer 0..:data:`mjroll.road.roughness.MAX_SEED`."""
+    from mjroll.road.roughness import MAX_SEED
+
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not an integer: {text!r}") from None
+    if not 0 <= v <= MAX_SEED:
+        raise argparse.ArgumentTypeError(f"{text} is outside 0..2^63-1 (a seed is a "
+                                         "non-negative integer)")
+    return v
+
+
+def road_class(text: str) -> str:
+    """An argparse type: an ISO 8608 class letter A-H (any case)."""
+    key = text.strip().upper()
+    if len(key) != 1 or key not in "ABCDEFGH":
+        raise argparse.ArgumentTypeError(f"unknown ISO 8608 class {text!r} (A-H)")
+    return key
+
+
+def file_name(text: str) -> str:
+    """An argparse type: a non-empty file name."""
+    if not text.strip():
+        raise argparse.ArgumentTypeError("an empty file name")
+    return text
+
+
 def add_route_options(p, cycle_dest: str = "cycle", mu_note: str = "") -> None:
     """A route's speed trace (``--cycle`` into ``cycle_dest``, ``--speed-limit-kmh``,
     ``--a-lat``), its grip check (``--mu``; ``mu_note`` is added to its help) and its surface
     (``--roughness``, ``--seed``, ``--surface``, ``--track-m``): the arguments of
-    :func:`mjroll.road.prepare_route` and :func:`mjroll.road.route.route_cycle`."""
+    :func:`mjroll.road.prepare_route` and :func:`mjroll.road.route.route_cycle`. Their
+    defaults are None (so that an option given where it has no effect is refused, never
+    ignored: :func:`route_option_values`); the help states the value taken."""
     from mjroll.road.route import A_LAT_COMFORT_MPS2, MU_DRY
 
     p.add_argument("--cycle", dest=cycle_dest, metavar="NAME_OR_PATH",
@@ -224,14 +310,66 @@ def add_route_options(p, cycle_dest: str = "cycle", mu_note: str = "") -> None:
     p.add_argument("--speed-limit-kmh", type=bounded_number(400.0, "km/h", low=0.0),
                    metavar="V", help="legal limit: the driver's speed profile follows it")
     p.add_argument("--a-lat", type=bounded_number(15.0, "m/s^2", low=0.0), metavar="M/S2",
-                   default=A_LAT_COMFORT_MPS2,
-                   help=f"comfort lateral acceleration (default {A_LAT_COMFORT_MPS2})")
-    p.add_argument("--mu", type=bounded_number(3.0, "", low=0.0), default=MU_DRY,
-                   help=f"tyre-road friction of the grip check (default {MU_DRY}{mu_note})")
-    p.add_argument("--roughness", metavar="A-H",
+                   help=f"comfort lateral acceleration of the speed profile from a limit "
+                   f"(default {A_LAT_COMFORT_MPS2})")
+    p.add_argument("--mu", type=bounded_number(3.0, "", low=0.0),
+                   help=f"tyre-road friction of the grip check and the axles' traction and "
+                   f"braking limits (default {MU_DRY}{mu_note})")
+    p.add_argument("--roughness", type=road_class, metavar="A-H",
                    help="lay an ISO 8608 random surface of this class on the route")
-    p.add_argument("--seed", type=int, default=1, help="seed of --roughness (default 1)")
-    p.add_argument("--surface", metavar="FILE",
+    p.add_argument("--seed", type=seed_number, help="seed of --roughness (default 1)")
+    p.add_argument("--surface", type=file_name, metavar="FILE",
                    help="lay this surface on the route (two-track CSV or OpenCRG grid)")
-    p.add_argument("--track-m", type=bounded_number(5.0, "m", low=0.0), default=1.6,
-                   metavar="M", help="wheel-track distance (default 1.6, the SUV's)")
+    p.add_argument("--iri", type=bounded_number(20.0, "m/km", low=0.0), metavar="M_PER_KM",
+                   help="scale the surface of --roughness or --surface to this mean IRI of "
+                   "its wheel tracks (0.1..20 m/km; the IRI is linear in the heights)")
+    p.add_argument("--track-m", type=bounded_number(5.0, "m", low=0.0), metavar="M",
+                   help="wheel-track distance of the surface (default 1.6, the SUV's)")
+
+
+def route_option_values(args, route=None, *, cycle_dest: str = "cycle",
+                        surface_needed_for=("--track-m", "--iri")) -> dict:
+    """The route options of :func:`add_route_options` resolved for ``route`` (a
+    :class:`mjroll.road.Route` before its surface is laid, or None for a cycle driven on a
+    straight road), each given option checked to have an effect: an option that would
+    change nothing is bad input naming it (``--seed`` without ``--roughness``, ``--a-lat``
+    where the speed does not come from a limit, ``--track-m`` without a surface, both a
+    cycle and a limit). Returns ``cycle``, ``speed_limit_kmh``, ``a_lat_mps2``, ``mu``,
+    ``roughness``, ``seed``, ``surface``, ``track_m``, ``iri_m_per_km`` (None where not given)."""
+    from mjroll.road.route import A_LAT_COMFORT_MPS2
+
+    cycle = getattr(args, cycle_dest)
+    if cycle is not None and args.speed_limit_kmh is not None:
+        raise InputError("the speed comes from --cycle or from --speed-limit-kmh: give one",
+                         source="--speed-limit-kmh")
+    if args.roughness is not None and args.surface is not None:
+        raise InputError("give a roughness class or a surface file, not both",
+                         source="--surface")
+    if args.seed is not None and args.roughness is None:
+        raise InputError("seeds the ISO 8608 surface of --roughness, and there is none",
+                         source="--seed")
+    has_surface = (args.roughness is not None or args.surface is not None
+                   or (route is not None and route.surface is not None))
+    for flag in surface_needed_for:
+        if getattr(args, flag[2:].replace("-", "_"), None) is not None and not has_surface:
+            raise InputError("has no effect on a smooth road (give --roughness or --surface)",
+                             source=flag)
+    if args.a_lat is not None:
+        from_limit = args.speed_limit_kmh is not None or (
+            cycle is None and route is not None and route.speed_mps is None
+            and route.speed_limit_mps is not None)
+        if not from_limit:
+            if route is None or cycle is not None:
+                where = "the speed is the cycle's trace"
+            elif route.speed_mps is not None:
+                where = "the speed is the route's own (a speed column or GPS times)"
+            else:
+                where = "there is no speed limit (give --speed-limit-kmh)"
+            raise InputError(f"shapes the driver's profile from a speed limit; here {where}",
+                             source="--a-lat")
+    return {"cycle": cycle, "speed_limit_kmh": args.speed_limit_kmh,
+            "a_lat_mps2": A_LAT_COMFORT_MPS2 if args.a_lat is None else args.a_lat,
+            "mu": args.mu, "roughness": args.roughness,
+            "seed": 1 if args.seed is None else args.seed, "surface": args.surface,
+            "track_m": 1.6 if args.track_m is None else args.track_m,
+            "iri_m_per_km": args.iri}

@@ -46,6 +46,7 @@ class KcPlant:
         self.coef, self.ucum = km.coefficients(maps)
         self.controller = None
         self.steer_rate_hz = None
+        self.steering_ratio = hp.STEERING_RATIO
         self.alignment = None
         self._frames = None
 
@@ -68,9 +69,12 @@ class KcPlant:
         self._frames["xfrc_applied"] = np.zeros((model.nbody, 6))
         return self._frames
 
-    def steer_with(self, controller, rate_hz: float) -> None:
+    def steer_with(self, controller, rate_hz: float, ratio: float | None = None) -> None:
+        """The lateral controller taken into the step at ``rate_hz``, the steering wheel
+        turning the rack at the overall ``ratio`` (default the SUV's)."""
         self.controller = controller
         self.steer_rate_hz = float(rate_hz)
+        self.steering_ratio = float(ratio or hp.STEERING_RATIO)
 
     def stepper(self, model, data, tyres, **kw) -> "KcStepper":
         return KcStepper(self, model, data, tyres, **kw)
@@ -162,7 +166,7 @@ class KcStepper(Stepper):
             jnt_solref=model.jnt_solref, jnt_solimp=model.jnt_solimp,
             invweight=model.dof_invweight0, steer_on=iv([0]),
             steer_every=int(every),
-            sw_gain=1.0 / (hp.STEERING_RATIO * steering_gain_rad_per_m()),
+            sw_gain=1.0 / (plant.steering_ratio * steering_gain_rad_per_m()),
             hand_work=np.zeros(1), rec=np.zeros((max(1, rows), len(kk.REC_COLUMNS))),
             rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)))
         self.S = S

@@ -91,11 +91,30 @@ def _steer(corner: str, toe_rad: float) -> float:
     return -toe_rad if hp.side_sign(corner) > 0 else toe_rad
 
 
-def _sweep(rig: StaticRig, cases) -> list[dict]:
+#: The unit of each test's load steps, for a person (the name of the load case that fails).
+_STEP_WORDS = {"bounce": ("pad travel", 1e3, "mm"), "roll": ("body roll", 180 / math.pi, "deg"),
+               "braking": ("braking force", 1e-3, "kN per wheel"),
+               "traction": ("traction force", 1e-3, "kN per wheel"),
+               "lateral_parallel": ("lateral force", 1e-3, "kN per wheel"),
+               "lateral_opposed": ("opposed lateral force", 1e-3, "kN per wheel"),
+               "aligning_parallel": ("aligning moment", 1.0, "N m per wheel"),
+               "aligning_opposed": ("opposed aligning moment", 1.0, "N m per wheel"),
+               "steering": ("rack travel", 1e3, "mm")}
+
+
+def _sweep(rig: StaticRig, cases, test: str = "") -> list[dict]:
+    from mjroll.errors import SimulationError
+
     rig.reset()
     rows = []
     for value, kwargs in cases:
-        rig.solve(**kwargs)
+        try:
+            rig.solve(**kwargs)
+        except SimulationError as exc:
+            what, scale, unit = _STEP_WORDS.get(test, (test, 1.0, ""))
+            raise SimulationError(f"K&C rig, load case {test} ({what} {value * scale:+g} "
+                                  f"{unit}): {exc}; the suspension's [suspension] values "
+                                  "leave it without a static equilibrium there") from None
         rows.append({"value": value, **rig.measure()})
     rig.reset()
     return rows
@@ -112,41 +131,44 @@ def _slope(xs, ys) -> float:
 
 
 def run_tests(suspension: str = "compliant", overrides: dict | None = None,
-              driven: str = "front") -> dict:
+              driven: str = "front", steering_ratio: float | None = None) -> dict:
     """Every K&C test of the module docstring; returns ``{"curves": {test: rows},
-    "figures": {name: value}}`` (SI units; :func:`kc_report` converts)."""
+    "figures": {name: value}}`` (SI units; :func:`kc_report` converts). ``steering_ratio``
+    (steering-wheel over road-wheel angle; None: ``hardpoints.STEERING_RATIO``) gives the
+    pinion's c-factor from the measured linkage gain."""
     rig = StaticRig(suspension, overrides)
     half_track = {c: abs(float(rig.contact_point(c)[1])) for c in hp.CORNERS}
     curves = {}
     curves["bounce"] = _sweep(rig, [(z, {"pad_dz_m": {c: z for c in hp.CORNERS}})
-                                    for z in BOUNCE_STEPS_M])
+                                    for z in BOUNCE_STEPS_M], "bounce")
     curves["roll"] = _sweep(rig, [(phi, {"pad_dz_m": {
         c: -hp.side_sign(c) * phi * half_track[c] for c in hp.CORNERS}})
-        for phi in ROLL_STEPS_RAD])
+        for phi in ROLL_STEPS_RAD], "roll")
     curves["braking"] = _sweep(rig, [(f, {"loads": {c: {"force": (f, 0.0, 0.0)}
                                                     for c in hp.CORNERS}})
-                                     for f in FORCE_STEPS_N])
+                                     for f in FORCE_STEPS_N], "braking")
     drive_axles = {"front": hp.FRONT_CORNERS, "rear": hp.REAR_CORNERS,
                    "all": hp.CORNERS}[driven]
     curves["traction"] = _sweep(rig, [(f, {"loads": {c: {"force": (f, 0.0, 0.0), "at": "centre"}
                                                      for c in drive_axles}})
-                                      for f in FORCE_STEPS_N])
+                                      for f in FORCE_STEPS_N], "traction")
     curves["lateral_parallel"] = _sweep(rig, [(f, {"loads": {c: {"force": (0.0, f, 0.0)}
                                                              for c in hp.CORNERS}})
-                                              for f in FORCE_STEPS_N])
+                                              for f in FORCE_STEPS_N], "lateral_parallel")
     # opposed: + = each force towards the car's centre line (inboard)
     curves["lateral_opposed"] = _sweep(rig, [(f, {"loads": {
         c: {"force": (0.0, -hp.side_sign(c) * f, 0.0)} for c in hp.CORNERS}})
-        for f in FORCE_STEPS_N])
+        for f in FORCE_STEPS_N], "lateral_opposed")
     curves["aligning_parallel"] = _sweep(rig, [(mz, {"loads": {c: {"moment": (0.0, 0.0, mz)}
                                                                for c in hp.CORNERS}})
-                                               for mz in MOMENT_STEPS_NM])
+                                               for mz in MOMENT_STEPS_NM], "aligning_parallel")
     # opposed: + = a moment that toes each wheel out (+z on the left, -z on the right)
     curves["aligning_opposed"] = _sweep(rig, [(mz, {"loads": {
         c: {"moment": (0.0, 0.0, hp.side_sign(c) * mz)} for c in hp.CORNERS}})
-        for mz in MOMENT_STEPS_NM])
-    curves["steering"] = _sweep(rig, [(r, {"rack_m": r}) for r in RACK_STEPS_M])
-    figures = _figures(curves, half_track, driven)
+        for mz in MOMENT_STEPS_NM], "aligning_opposed")
+    curves["steering"] = _sweep(rig, [(r, {"rack_m": r}) for r in RACK_STEPS_M], "steering")
+    figures = _figures(curves, half_track, driven,
+                       hp.STEERING_RATIO if steering_ratio is None else float(steering_ratio))
     return {"curves": curves, "figures": figures, "suspension": suspension,
             "half_track_m": half_track}
 
@@ -159,11 +181,30 @@ def wheel_rates_Npm(suspension: str = "compliant", overrides: dict | None = None
     return bounce_wheel_rates_Npm(rig or StaticRig(suspension, overrides), step_m)
 
 
+def lateral_steer_understeer_rad_per_N(suspension: str = "compliant",
+                                       overrides: dict | None = None, rig=None) -> dict:
+    """Each axle's lateral force compliance steer (parallel test, understeer +) [rad/N]: the
+    ``lateral_parallel`` test of :func:`run_tests` on its three central load steps only
+    (-1, 0, +1 kN), which give the same gradient (:func:`_slope`)."""
+    rig = rig or StaticRig(suspension, overrides)
+    steps = [f for f in FORCE_STEPS_N if abs(f) <= 1000.0 + 1e-9]
+    rows = _sweep(rig, [(f, {"loads": {c: {"force": (0.0, f, 0.0)} for c in hp.CORNERS}})
+                        for f in steps], "lateral_parallel")
+    out = {}
+    for axle in ("front", "rear"):
+        left, right = _axle(axle)
+        steer = [0.5 * (_steer(left, r[left]["toe_rad"]) + _steer(right, r[right]["toe_rad"]))
+                 for r in rows]
+        out[axle] = (-1.0 if axle == "front" else 1.0) * _slope(steps, steer)
+    return out
+
+
 def _axle(axle: str):
     return hp.FRONT_CORNERS if axle == "front" else hp.REAR_CORNERS
 
 
-def _figures(curves: dict, half_track: dict, driven: str) -> dict:
+def _figures(curves: dict, half_track: dict, driven: str,
+             steering_ratio: float = hp.STEERING_RATIO) -> dict:
     f = {}
     xs = lambda t: [r["value"] for r in curves[t]]  # noqa: E731
     col = lambda t, c, k: [r[c][k] for r in curves[t]]  # noqa: E731
@@ -245,8 +286,8 @@ def _figures(curves: dict, half_track: dict, driven: str) -> dict:
                   for r in curves["steering"]]
     gain = _slope(rack, mean_steer)  # rad per m of rack travel (+ left)
     f["steering"] = {"road_wheel_rad_per_rack_m": gain,
-                     "c_factor_m_per_rev": 2 * math.pi / (hp.STEERING_RATIO * gain),
-                     "overall_ratio": hp.STEERING_RATIO}
+                     "c_factor_m_per_rev": 2 * math.pi / (steering_ratio * gain),
+                     "overall_ratio": steering_ratio}
     kf, kr = f["front"]["roll_stiffness_Nm_per_rad"], f["rear"]["roll_stiffness_Nm_per_rad"]
     f["roll"] = {"front_share": kf / (kf + kr), "total_Nm_per_rad": kf + kr}
     return f
@@ -288,22 +329,21 @@ def human_figures(figures: dict) -> dict:
 
 
 def kc_report(suspension: str = "compliant", overrides: dict | None = None,
-              brake_front_share: float = 0.65, driven: str = "front") -> dict:
+              brake_front_share: float = 0.65, driven: str = "front",
+              steering_ratio: float | None = None) -> dict:
     """The virtual K&C rig's tests (:func:`run_tests`), the kinematic ride-height figures
     (``mjroll kinematics``, rigid joints) and every published range of
     :mod:`mjroll.multibody.published` beside them. JSON-ready (``curves`` aside)."""
     from mjroll.multibody import published
     from mjroll.multibody.kinematics import kinematics_report
 
-    res = run_tests(suspension, overrides, driven)
+    res = run_tests(suspension, overrides, driven, steering_ratio)
     comp = human_figures(res["figures"])
     kin_rep = kinematics_report(travel_m=0.08, step_m=0.004,
                                 brake_front_share=brake_front_share, driven=driven)
     kin = {}
     for axle, c in (("front", "FL"), ("rear", "RL")):
         k = dict(kin_rep["summary"]["corners"][c])
-        k["bump_steer_deg_per_m"] = k.pop("bump_steer_deg_per_mm") * 1e3
-        k["camber_gain_deg_per_m"] = k.pop("camber_gain_deg_per_mm") * 1e3
         cam = np.degrees(kin_rep["corners"][c]["camber_rad"])
         k["camber_monotonic_in_travel"] = bool(np.all(np.diff(cam) < 0))
         k["camber_at_minus80_plus80_deg"] = [float(cam[0]), float(cam[-1])]
@@ -383,8 +423,14 @@ def kc_figure(report: dict):
 
     plot(axes[0, 0], "braking", None, "toe_rad", DEG, "longitudinal force at the contact "
          "patch (+ forward) [kN]", "toe-in change [deg]", 1e-3)
-    plot(axes[0, 1], "braking", None, "wc_x", 1e3, "longitudinal force (brakes on) [kN]",
-         "wheel-centre x change [mm]", 1e-3)
+    plot(axes[0, 1], "braking", None, "wc_x", 1e3, "longitudinal force at the contact "
+         "patch (+ forward) [kN]", "wheel-centre x change [mm]", 1e-3)
+    for ax, what in zip(axes.ravel(), ("braking: compliance steer", "braking: wheel-centre "
+                                       "recession", "lateral force: compliance steer",
+                                       "lateral force: camber compliance",
+                                       "aligning moment: compliance steer",
+                                       "roll: axle roll moment")):
+        ax.set_title(what, fontsize=10)
     plot(axes[0, 2], "lateral_opposed", None, "toe_rad", DEG, "lateral force, inboard "
          "(opposed) [kN]", "toe-in change [deg]", 1e-3)
     plot(axes[1, 0], "lateral_opposed", None, "camber_rad", DEG, "lateral force, inboard "

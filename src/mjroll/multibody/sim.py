@@ -285,9 +285,9 @@ def simulate_cycle(model, data, cycle, tyre_fast, *, driver_params: DriverParams
     :class:`mjroll.tyre.thermal.WheelThermal` of the four wheels) runs the tyre temperatures
     at its slow rate and scales the tyres' rolling resistance (``rr_scale``). The model's time
     step, integrator, solver and flags are set for the run and restored after it. ``steering``
-    (issue 12) is a :class:`Steering`: every ``steering_rate_hz`` (an option) its lateral
+    is a :class:`Steering`: every ``steering_rate_hz`` (an option) its lateral
     controller turns the car's pose into a steering-wheel angle and its rack hook moves the
-    rack (None: the rack stays where it is). ``road`` (issue 15) is a
+    rack (None: the rack stays where it is). ``road`` is a
     :class:`mjroll.road.lookup.RoadLookup`: the car is placed on the route at
     ``road_start_s_m`` (its chassis origin over the centre line, on the route's heading,
     its design pose turned onto the road's grade and bank there) before it settles, and the
@@ -336,9 +336,6 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
     t1 = trace.t_end_s if opt.t_end_s is None else float(opt.t_end_s)
     if not t1 > t0:
         raise InputError(f"empty time window {t0}..{t1} s", source="t_end_s")
-    if trace.speed(t0) > 0.01:
-        raise InputError("the run must start where the trace stands still "
-                         f"(speed at {t0} s is {trace.speed(t0):.2f} m/s)", source="t_start_s")
     ctl_every = whole_steps(1.0 / opt.control_rate_hz, dt, "control_rate_hz")
     ctl_dt = ctl_every * dt
 
@@ -346,7 +343,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
     mujoco.mj_forward(model, data)
     road = _road_height(model) if opt.road_z_m is None else float(opt.road_z_m)
     if road_lookup is not None:
-        # issue 15: the car on the route's start, settled there (below)
+        # the car on the route's start, settled there (below)
         place_on_road(model, data, chassis, road_lookup, road_start_s_m, road)
         road_lookup.reset(road_start_s_m)
     tyres = TyreSet(model, data, wheels, chassis, tyre_fast, tyre_params, road_z_m=road,
@@ -420,6 +417,13 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
             if n_settle:
                 stepper.advance(n_settle)
             _check_finite(data, t0)
+            v_start = trace.speed(t0)
+            if v_start > 0.0:
+                # a trace that starts moving: the settled car set rolling at its speed
+                set_brakes(0.0)
+                start_rolling(model, data, stepper, tyres, chassis, (qa, da), v_start,
+                              road_lookup)
+                _check_finite(data, t0)
             stepper.evaluate()           # this state's tyre outputs: the audit start
             audit = EnergyAudit(model, data, tyres, spin_dof, stored=stepper.stored_energy_J)
             stepper.reset_sums()
@@ -427,9 +431,11 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
             com_height = _com_height(model, data, chassis, road_lookup, road, L)
             L.step[0] = 0
             stepper.start_driver()
-            if steering is not None:   # issue 12: the line to keep is the car's pose now
+            if steering is not None:   # the line to keep is the car's pose now
                 steering.bind(data)
                 steering.start(*_pose(data.qpos, qa))
+                if v_start > 0.0:
+                    steering.roll_in(v_start)
             th_hook = None
             if thermal is not None:
                 # tyre temperatures at a slow rate (mjroll.tyre.thermal), between chunks
@@ -442,7 +448,7 @@ def _simulate(model, data, cycle, tyre_fast, driver_params, tyre_params, opt, pr
                          qa)
             wall = run["wall_s"]
             works = _works(tyres, L)
-            # issue 12: the work the car does against the driver's hands on the wheel
+            # the work the car does against the driver's hands on the wheel
             works["steering_work_J"] = -steering.hand_work_J if steering is not None else 0.0
             works.update(stepper.extra_works())
             energy = audit.finish(works)
@@ -747,6 +753,50 @@ def place_on_road(model, data, chassis: int, lookup, s_m: float, design_road_z_m
     mujoco.mj_forward(model, data)
 
 
+def start_rolling(model, data, stepper, tyres, chassis: int, chassis_adr, v_mps: float,
+                  lookup=None) -> None:
+    """Set the car (settled, standing) rolling at ``v_mps`` in steady state: the parking
+    lock off; every body of the car moving with the chassis at ``v_mps`` along the road
+    (the chassis' heading in the road plane; on a route's curve of curvature ``kappa`` also
+    turning at the yaw rate ``v kappa`` about the road's normal); each wheel spinning at
+    ``V_x / h`` (its centre's speed along its heading over its loaded radius: no slip); the
+    tyres' slip states zero (they relax in ``sigma / V``, 10 ms at 50 km/h). The springs
+    keep the static deflections of the settle, which steady rolling changes only by the
+    rolling resistance's and the drag's pitch moment (measured in tests/test_mbsim_cycles.py).
+    ``mj_forward`` updates the derived quantities; the brakes are the caller's."""
+    qa, da = chassis_adr
+    L = stepper.arrays
+    for i in range(len(L.spin_jnt)):          # the parking lock off
+        L.jnt_limited[int(L.spin_jnt[i])] = 0
+        L.locked[i] = 0
+    mujoco.mj_forward(model, data)
+    R = data.xmat[chassis].reshape(3, 3)
+    kappa = 0.0
+    if lookup is None:
+        n = np.array([0.0, 0.0, 1.0])
+    else:
+        F = road_frame(lookup, float(L.route_s[0]))
+        n = F[:, 2]
+        kappa = float(lookup.frame(float(L.route_s[0]))[3])
+    x = R[:, 0] - (R[:, 0] @ n) * n
+    x /= np.linalg.norm(x)
+    data.qvel[:] = 0.0
+    data.qvel[da:da + 3] = v_mps * x                        # world frame
+    data.qvel[da + 3:da + 6] = R.T @ (v_mps * kappa * n)    # body frame
+    A = tyres.arrays
+    A.ux_m[:] = 0.0
+    A.uy_m[:] = 0.0
+    mujoco.mj_forward(model, data)
+    stepper.evaluate()            # the wheel centres' speeds and loaded radii, not spinning
+    for i, dof in enumerate(tyres.spin_dof):
+        h = float(A.R0) - float(A.deflection_m[i])
+        spin = float(A.speed_mps[i]) / h
+        data.qvel[dof] = -spin if int(A.flip[i]) != 0 else spin
+    A.ux_m[:] = 0.0
+    A.uy_m[:] = 0.0
+    mujoco.mj_forward(model, data)
+
+
 def _heave_reference(data, chassis, lookup, L) -> float:
     """The heave's zero: the CoM height (flat road), or its height above the route under
     the chassis origin along the road normal, as the kernels record it."""
@@ -784,7 +834,7 @@ def route_columns(route, series) -> dict:
 
 
 class Steering:
-    """The driver's steering (issue 12): a :class:`mjroll.driver.LateralController` and a
+    """The driver's steering: a :class:`mjroll.driver.LateralController` and a
     :class:`mjroll.multibody.steering.RackSteering` hook. ``start`` sets the line to keep
     (the car's pose when the cycle starts), ``update`` runs at the steering rate
     (``SimOptions.steering_rate_hz``), ``reset`` returns the rack to straight-ahead."""
@@ -807,6 +857,17 @@ class Steering:
         line through it, a path follower finds the car on its route)."""
         self.controller.start(x_m, y_m, math.atan2(hy, hx))
         self.hand_work_J = 0.0
+
+    def roll_in(self, v_mps: float) -> None:
+        """A car that starts rolling at ``v_mps`` (after :meth:`start`) on a curve: the
+        steering wheel at the curve's steady angle (the controller's ``steady_angle``, if it
+        has one; a straight-line keeper's is zero)."""
+        steady = getattr(self.controller, "steady_angle", None)
+        if steady is not None:
+            a = steady(v_mps)
+            self.rack.set(a)
+            self.angle_rad = a
+            self.controller.angle_rad = a
 
     def bind(self, data) -> None:
         self._qpos_arr = data.qpos
@@ -862,7 +923,7 @@ def simulate(cycle, vehicle, tyre, alignment, options=None, plant=None):
     ``settle_s``, ``loop_closure_bound_m``, ``tyre_eval_every``, ``step_mode``,
     ``steering_rate_hz`` (default 50),
     ``suspension``, ``steering`` (False: the rack held straight, no lateral controller),
-    ``route`` (issue 15: a :class:`mjroll.road.Route`, with its surface if any: the car
+    ``route`` (a :class:`mjroll.road.Route`, with its surface if any: the car
     drives it from ``route_start_s_m``, default 0, its tyres on the route's road, the path
     follower steering along its centre line; ``envelope``: the roughness's enveloping filter,
     default ``"tandem"``). ``plant``: another vehicle driven by the same loop (the K&C-map
@@ -880,7 +941,6 @@ def simulate(cycle, vehicle, tyre, alignment, options=None, plant=None):
 
     options = dict(options or {})
     allow = bool(options.get("allow_infeasible"))
-    _check_starts_at_rest(cycle)
     timestep = float(options.get("timestep_s") or DEFAULT_TIMESTEP_S)
     rate = float(options.get("rate_hz") or 10.0)
     if rate > 1.0 / timestep * (1 + 1e-9):
@@ -944,7 +1004,8 @@ def simulate(cycle, vehicle, tyre, alignment, options=None, plant=None):
         from mjroll.tyre import thermal as tm
 
         wheel_thermal = tm.WheelThermal(4, conditions, tm.iso_heat_W(tyre),
-                                        tyre.pressure_exponent)
+                                        tyre.pressure_exponent,
+                                        options.get("thermal_params"))
     route = options.get("route")
     lookup = None
     if route is not None:
@@ -958,7 +1019,9 @@ def simulate(cycle, vehicle, tyre, alignment, options=None, plant=None):
         from mjroll.driver import LateralController, LateralParams, PathFollower, PathParams
         from mjroll.multibody.steering import RackSteering
 
-        lat = LateralParams(wheelbase_m=hp.WHEELBASE_M, steering_ratio=hp.STEERING_RATIO)
+        # the vehicle's [suspension] steering_ratio (the controller's and the rack's alike)
+        ratio = getattr(spec, "steering_ratio", None) or hp.STEERING_RATIO
+        lat = LateralParams(wheelbase_m=hp.WHEELBASE_M, steering_ratio=ratio)
         if lookup is None:
             controller = LateralController(lat)
         else:
@@ -966,9 +1029,9 @@ def simulate(cycle, vehicle, tyre, alignment, options=None, plant=None):
                 lat, rear_axle_m=hp.LR_M,
                 understeer_gradient_rad_per_mps2=UNDERSTEER_GRADIENT_RAD_PER_MPS2), lookup)
         if plant is None:
-            steering = Steering(controller, RackSteering(model, info))
+            steering = Steering(controller, RackSteering(model, info, ratio=ratio))
         else:
-            plant.steer_with(controller, so.steering_rate_hz)
+            plant.steer_with(controller, so.steering_rate_hz, ratio)
     elif lookup is not None and abs(route.curvature_1pm).max() > 0.0:
         raise InputError("a route with curves needs the steering", source="steering")
     run = simulate_cycle(model, data, cycle, fast, driver_params=dp, tyre_params=tp,
@@ -1033,12 +1096,13 @@ ROUTE_SOLVER_TOLERANCE = 1e-11
 ROUTE_SOLVER = "NEWTON"
 
 #: The driver's understeer gradient (PathFollower's feedforward), rad/(m/s^2): the SUV's,
-#: measured on steady circles as (delta - L/R) / a_y: 0.00234 at R = 60 m, 12 m/s and 0.00247
-#: at R = 150 m, 20 m/s (0.13-0.14 deg of road-wheel steer per m/s^2, 1.4 deg/g; Gillespie,
+#: measured on steady circles as (delta - L/R) / a_y: 0.00182 at R = 60 m, 12 m/s and 0.00196
+#: at R = 150 m, 20 m/s (0.10-0.11 deg of road-wheel steer per m/s^2, 1.0-1.1 deg/g; Gillespie,
 #: Fundamentals of Vehicle Dynamics, 1992, ch. 6, gives 1-4 deg/g for passenger cars);
-#: tests/test_route_run.py checks it. With it the largest lateral offset through a
-#: 150 m curve at 20 m/s halves (0.72 -> 0.35 m); the integral removes what is left.
-UNDERSTEER_GRADIENT_RAD_PER_MPS2 = 0.0024
+#: tests/test_route_run.py checks it. With a feedforward of this kind the largest lateral
+#: offset through a 150 m curve at 20 m/s halved (0.72 -> 0.35 m, measured with the earlier
+#: car's 0.0024); the integral removes what is left.
+UNDERSTEER_GRADIENT_RAD_PER_MPS2 = 0.0019
 
 
 def static_contact_length_m(tyre, vehicle) -> float:
@@ -1091,23 +1155,17 @@ def route_summary(route, lookup, s) -> dict:
     return out
 
 
-def _check_starts_at_rest(cycle) -> None:
-    """The multibody car starts standing (braked, on its springs): a trace that starts at
-    speed is refused, naming its file."""
-    v0 = float(cycle.speed_mps[0])
-    if v0 > 0.01:
-        src = getattr(cycle, "source", "") or getattr(cycle, "name", "cycle")
-        raise InputError(
-            f"the trace starts at {v0 * 3.6:.1f} km/h; the multibody model starts from rest "
-            "(braked, in static equilibrium): begin the trace at 0 km/h, or use --model "
-            "halfcar", source=src, where=f"t = {float(cycle.time_s[0]):g} s")
-
-
 # Vehicle-file fields the MJCF is built from (mjroll.multibody.hardpoints): a run with other
 # values would silently simulate the built-in SUV, so it is refused instead.
 _MJCF_FIELDS = ("mass_kg", "ixx_kgm2", "iyy_kgm2", "izz_kgm2", "cg_height_m", "lf_m", "lr_m",
                 "wheel_spin_inertia_kgm2")
 _MJCF_AXLE_FIELDS = ("stiffness_N_per_m", "damping_Ns_per_m", "unsprung_mass_kg", "track_m")
+
+
+def check_vehicle(vehicle) -> None:
+    """An :class:`~mjroll.errors.InputError` for a vehicle the MJCF model does not stand
+    for (:data:`_MJCF_FIELDS`): checked before any work by whoever builds many vehicles."""
+    _check_vehicle_matches_mjcf(vehicle)
 
 
 def _check_vehicle_matches_mjcf(vehicle) -> None:
