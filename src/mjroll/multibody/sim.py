@@ -867,7 +867,7 @@ class Steering:
             a = steady(v_mps)
             self.rack.set(a)
             self.angle_rad = a
-            self.controller.angle_rad = a
+            self.controller.arrays.angle[0] = a   # the law's state (mjroll.driver.SteerArrays)
 
     def bind(self, data) -> None:
         self._qpos_arr = data.qpos
