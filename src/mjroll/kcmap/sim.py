@@ -171,6 +171,7 @@ class KcStepper(Stepper):
             rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)))
         self.S = S
         self.steer = steer_on
+        self.controller = plant.controller
         self.maps = maps
         if self.mode != "interpreted":
             self._kc_binding = _c.bind(K)
@@ -232,6 +233,16 @@ class KcStepper(Stepper):
             else:
                 kk._entry_start(self.address)
             self.K.steer_on[0] = 1
+            # a car that starts rolling on a curve: the steering wheel at the curve's steady
+            # angle (as the multibody car's Steering.roll_in), the rack's spring work booked
+            steady = getattr(self.controller, "steady_angle", None)
+            v = self.speed()
+            if steady is not None and v > 0.0:
+                a = float(steady(v))
+                u0 = self.stored_energy_J()
+                self.S.angle[0] = a
+                self.K.rack[0] = a * self.K.sw_gain
+                self.K.hand_work[0] += self.stored_energy_J() - u0
 
     def reset_sums(self) -> None:
         super().reset_sums()
