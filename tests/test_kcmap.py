@@ -62,20 +62,7 @@ def probe(maps0, soft_file, tmp_path_factory):
 
 def _rig(alignment):
     """The rig the maps are measured on: pads at the design contact points."""
-    from mjroll.multibody.contact import flat_road_contact
-    from mjroll.multibody.kc import StaticRig
-
-    rig = StaticRig("compliant", None, alignment=alignment)
-    d = rig.data
-    road_z = float(d.xpos[rig.info.chassis_body][2]) - hp.CG_HEIGHT_M
-    for c in hp.CORNERS:
-        b = rig.info.wheel_body[c]
-        rot = d.xmat[b].reshape(3, 3)
-        g = flat_road_contact(*rig.wheel_centre(c), rot[0, 1], rot[1, 1], rot[2, 1],
-                              road_z_m=road_z)
-        rig.cp_local[c] = rot.T @ (np.array([g.px, g.py, g.pz]) - d.xpos[b])
-        rig.z0[c] = float(rig.contact_point(c)[2])
-    return rig
+    return km.design_rig("compliant", None, alignment)
 
 
 def _check_point(maps0, rig, rack, tol_deg):

@@ -319,31 +319,37 @@ def _solve_line(rig, probe, rack: float) -> list:
     return out
 
 
-def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
-                progress=None, alignment=None) -> KcMaps:
-    """Measure the maps on the rig (module docstring); a few hundred static solves, some
-    15 s. ``progress(fraction)`` is called as the solves go."""
-    from scipy.interpolate import CubicSpline
-
+def design_rig(suspension: str = "compliant", overrides: dict | None = None, alignment=None):
+    """The K&C rig (:class:`mjroll.multibody.kc.StaticRig`) the maps are measured on: the
+    pads at the tyres' contact points of the design state (a cambered wheel's lowest point,
+    where the tyre element puts the load and where the model's preloads were balanced), so
+    that the rig's design state is the car's."""
+    from mjroll.multibody.contact import flat_road_contact
     from mjroll.multibody.kc import StaticRig
 
-    from mjroll.multibody.contact import flat_road_contact
-    from mjroll.vehicle import Alignment
-
-    al = alignment or Alignment()
-    rig = StaticRig(suspension, overrides, alignment=al)
-    # the pads at the tyres' contact points of the design state (a cambered wheel's lowest
-    # point, where the tyre element puts the load and where the model's preloads were
-    # balanced): the rig's design state is then the car's
+    rig = StaticRig(suspension, overrides, alignment=alignment)
     d0 = rig.data
     road_z = float(d0.xpos[rig.info.chassis_body][2]) - hp.CG_HEIGHT_M
     for c in hp.CORNERS:
         b = rig.info.wheel_body[c]
-        cen = rig.wheel_centre(c)
         rot = d0.xmat[b].reshape(3, 3)
-        g = flat_road_contact(*cen, rot[0, 1], rot[1, 1], rot[2, 1], road_z_m=road_z)
+        g = flat_road_contact(*rig.wheel_centre(c), rot[0, 1], rot[1, 1], rot[2, 1],
+                              road_z_m=road_z)
         rig.cp_local[c] = rot.T @ (np.array([g.px, g.py, g.pz]) - d0.xpos[b])
         rig.z0[c] = float(rig.contact_point(c)[2])
+    return rig
+
+
+def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
+                progress=None, alignment=None) -> KcMaps:
+    """Measure the maps on the rig (module docstring); a few hundred static solves, 5-15 s.
+    ``progress(fraction)`` is called as the solves go."""
+    from scipy.interpolate import CubicSpline
+
+    from mjroll.vehicle import Alignment
+
+    al = alignment or Alignment()
+    rig = design_rig(suspension, overrides, al)
     probe = _Probe(rig)
     m = rig.model
     n_solves = len(RACK_M) * len(TRAVEL_M) + 2 * 2 * len(LOADS) + 2
