@@ -176,9 +176,9 @@ if not _c.INTERPRETED:
 
 # ------------------------------------------------------------------------- the maps
 @kernel(inline=True)
-def map_line(K, c, k, q, z):
-    """Quantity ``q`` of corner ``c`` on rack line ``k`` at travel ``z``: value and
-    derivative (the cubic of its interval; beyond the grid the end's tangent)."""
+def grid_interval(K, z):
+    """The travel grid's interval of ``z``: ``z`` clamped to the grid ``zz``, the
+    interval's index ``j`` and the distance ``t`` from its start."""
     n = K.nz - 1
     lo = K.z0
     hi = K.z0 + n * K.hz
@@ -192,8 +192,15 @@ def map_line(K, c, k, q, z):
         j = n - 1
     elif j < 0:
         j = 0
-    t = zz - (lo + j * K.hz)
-    row = ((c * K.nr + k) * n + j) * NQ + q
+    return zz, j, zz - (lo + j * K.hz)
+
+
+@kernel(inline=True)
+def map_line(K, c, k, q, z):
+    """Quantity ``q`` of corner ``c`` on rack line ``k`` at travel ``z``: value and
+    derivative (the cubic of its interval; beyond the grid the end's tangent)."""
+    zz, j, t = grid_interval(K, z)
+    row = ((c * K.nr + k) * (K.nz - 1) + j) * NQ + q
     c0 = K.coef[row, 0]
     c1 = K.coef[row, 1]
     c2 = K.coef[row, 2]
@@ -248,21 +255,8 @@ def spring_potential(K, c, z, r):
         if wk == 0.0:
             continue
         line = k + kk
-        n = K.nz - 1
-        lo = K.z0
-        hi = K.z0 + n * K.hz
-        zz = z
-        if z < lo:
-            zz = lo
-        elif z > hi:
-            zz = hi
-        j = int((zz - lo) * K.ihz)
-        if j > n - 1:
-            j = n - 1
-        elif j < 0:
-            j = 0
-        t = zz - (lo + j * K.hz)
-        row = ((c * K.nr + line) * n + j) * NQ + 5
+        zz, j, t = grid_interval(K, z)
+        row = ((c * K.nr + line) * (K.nz - 1) + j) * NQ + 5
         c0 = K.coef[row, 0]
         c1 = K.coef[row, 1]
         c2 = K.coef[row, 2]
