@@ -93,6 +93,10 @@ compiled._init_numba()
 out["import_cpu_s"] = time.process_time() - c_import
 
 def build():
+    if mode == "kcmap":
+        from mjroll.kcmap.kernels import compile_kernels
+        compile_kernels()
+        return
     if hasattr(stepper, "compile_kernels"):
         stepper.compile_kernels(mode, route)
         return
@@ -169,7 +173,9 @@ def child(phase, a, env):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--mode", choices=("callback", "python"), default="callback")
+    ap.add_argument("--mode", choices=("callback", "python", "kcmap"), default="callback",
+                    help="the multibody callback's kernels, a Python tyre model's, or the "
+                    "K&C-map vehicle's")
     ap.add_argument("--route", action="store_true", help="the kernels of a run on a route")
     ap.add_argument("--calls", action="store_true",
                     help="also count numba's Python calls (the compile under cProfile)")

@@ -47,7 +47,8 @@ from mjroll.resources import cache_root
 
 #: Modules (relative to the package) that hold kernels; their sources key the disk cache.
 KERNEL_SOURCES = ("compiled.py", "compiled_numba.py", "driver.py", "tyre/fast_kernel.py",
-                  "road/lookup.py", "multibody/tyre_element.py", "multibody/stepper.py")
+                  "road/lookup.py", "multibody/tyre_element.py", "multibody/stepper.py",
+                  "kcmap/kernels.py")
 
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
@@ -199,6 +200,35 @@ def route_only(default=None):
     return deco
 
 
+_CLONES: dict = {}
+
+
+def kernel_calling(fn, *, inline: bool = False, entry: bool = False, **callees):
+    """``fn`` as :func:`kernel`, with the plain Python functions it calls by the global
+    names ``callees`` compiled too (as kernels): one source for a function that Python
+    calls as it is, its callees plain (a multibody controller between the steps, say),
+    and that compiled code calls compiled (the same law inside a compiled step). The
+    compiled function is ``fn``'s own code object with those globals bound to kernels."""
+    if INTERPRETED:
+        return fn
+    key = (fn, tuple(sorted((k, v) for k, v in callees.items())), inline, entry)
+    got = _CLONES.get(key)
+    if got is None:
+        import types
+
+        g = dict(fn.__globals__)
+        for name, f in callees.items():
+            g[name] = kernel(f)
+        clone = types.FunctionType(fn.__code__, g, fn.__name__, fn.__defaults__,
+                                   fn.__closure__)
+        clone.__qualname__ = fn.__qualname__
+        clone.__module__ = fn.__module__
+        clone.__doc__ = fn.__doc__
+        got = kernel(clone, inline=inline, entry=entry)
+        _CLONES[key] = got
+    return got
+
+
 def compile_stats() -> dict:
     """Kernels compiled in this process and loaded from the disk cache, by name (the
     first run on a machine compiles; later processes should only load)."""
@@ -231,6 +261,15 @@ def set_compile_notice(above_s: float | None) -> None:
     """Print the one-line notice of a compile (:class:`Warmup`) only when it is expected
     to last more than ``above_s`` seconds; None: never."""
     NOTICE_ABOVE_S[0] = above_s
+
+
+def announce(what: str, estimate_s: float) -> None:
+    """The one-line notice on stderr of a first-run cost (``what``, then the estimate and
+    the closing parenthesis: ``what, about N s) ...``), printed when ``estimate_s`` is above
+    the threshold of :func:`set_compile_notice`."""
+    above = NOTICE_ABOVE_S[0]
+    if above is not None and estimate_s > above:
+        print(f"{_PROG}: {what}, about {estimate_s:.0f} s) ...", file=sys.stderr, flush=True)
 
 
 def compiled_before(name: str) -> bool:
@@ -275,10 +314,7 @@ class Warmup:
         self.name = name
         self.compiling = not compiled_before(name)
         if self.compiling:
-            above = NOTICE_ABOVE_S[0]
-            if above is not None and estimate_s > above:
-                print(f"{_PROG}: compiling {what} for this machine (once, about "
-                      f"{estimate_s:.0f} s) ...", file=sys.stderr, flush=True)
+            announce(f"compiling {what} for this machine (once", estimate_s)
         self.error: BaseException | None = None
         self.seconds: float | None = None
         self._thread = threading.Thread(target=self._run, args=(build,), daemon=True,

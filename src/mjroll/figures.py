@@ -45,7 +45,11 @@ PRESSURE_LABEL = "inflation pressure"
 
 CYCLE_NAMES = {"nedc": "NEDC", "ftp75": "FTP-75", "hwfet": "HWFET", "udds": "UDDS",
                "us06": "US06", "wltc3b": "WLTC class 3b"}
-MODEL_NAMES = {"halfcar": "half-car", "multibody": "multibody", "conventional": "conventional"}
+MODEL_NAMES = {"halfcar": "half-car", "multibody": "multibody", "kcmap": "K&C map",
+               "conventional": "conventional"}
+#: the vehicle models whose toe and camber come from a suspension (the multibody car's
+#: linkages, or its K&C maps, mjroll.kcmap): the others' are static by construction
+DYNAMIC_ALIGNMENT_MODELS = ("multibody", "kcmap")
 TYRES_CHOICES = ("operating", "run")
 
 
@@ -539,7 +543,8 @@ def run_figures(result, out_dir, tyres: str = "operating") -> list[Path]:
         ("fig12_load_sensitivity.png", fig12_load_sensitivity, True),
         ("fig13_power_loss_difference.png", fig13_power_loss_difference, True),
     ]
-    if result.summary.get("model") == "multibody" and "toe_FL_deg" in result.timeseries:
+    if (result.summary.get("model") in DYNAMIC_ALIGNMENT_MODELS
+            and "toe_FL_deg" in result.timeseries):
         figures.insert(0, ("fig03_dynamic_alignment.png", fig03_dynamic_alignment, False))
     if _has_thermal(result) and "tread_temp_FL_degC" in result.timeseries:
         figures.append(("tyre_thermal.png", fig_tyre_thermal, False))

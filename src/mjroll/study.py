@@ -1,6 +1,6 @@
 """Studies beyond the certification cycles: one speed trace over different roads.
 
-:func:`route_study` drives the multibody SUV with one speed trace (a route's own driver
+:func:`route_study` drives the multibody SUV (or the K&C-map vehicle) with one speed trace (a route's own driver
 profile: speed limits and a comfort lateral acceleration, :func:`mjroll.road.route.route_cycle`)
 over the cases of :func:`route_cases`:
 
@@ -118,7 +118,7 @@ STUDY_SPEED_REMEDY = ("study routes drives the route's own speed: give a route w
 
 
 def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
-                vehicle=None, progress=None) -> dict:
+                vehicle=None, progress=None, model: str = "multibody") -> dict:
     """Run the study (module docstring) and return its figures.
 
     Parameters
@@ -130,6 +130,8 @@ def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
     seed : the seed of the ISO 8608 surfaces.
     vehicle : TOML path, Vehicle or None (the paper's SUV); aero drag is switched on.
     progress : ``progress(fraction)`` over the whole study, or None.
+    model : the vehicle model that drives the roads: ``"multibody"`` (default) or
+        ``"kcmap"`` (the K&C-map vehicle; any registered model that drives curves).
 
     Returns a dict: ``trace`` (name, duration, distance), ``cases`` (name -> figures, kJ),
     ``roughness`` (per class: IRI, drive-work change, the tyres' and dampers' share, the
@@ -164,7 +166,7 @@ def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
         if progress is not None:
             opts["progress"] = (lambda f, i=i: progress((i + f) / len(cases)))
         try:
-            s = run_cycle(cyc, "multibody", vehicle=veh, options=opts, thermal=THERMAL).summary
+            s = run_cycle(cyc, model, vehicle=veh, options=opts, thermal=THERMAL).summary
         except InfeasibleError as exc:
             # the study has no --allow-infeasible: say what it does have
             exc.args = (f"{str(exc).replace(ALLOW_HINT, '')} ({name} case; study routes "
@@ -208,7 +210,8 @@ def route_study(route="rural", *, length_m: float | None = None, seed: int = 1,
         "route": {"name": base_route.name, "source": base_route.source,
                   "length_m": base_route.length_m},
         "seed": seed,
-        "vehicle": "multibody SUV, aero drag on, tyres: warm start",
+        "vehicle": f"{model} SUV, aero drag on, tyres: warm start",
+        "model": model,
         "conditions": dict(CONDITIONS),
         "cases": rows,
         "roughness": {
@@ -264,8 +267,8 @@ def study_figure(result: dict):
     ax1.set_ylabel("drive work by mechanism [kJ]")
     tr = result["trace"]
     ax1.set_title(f"{result['route']['name']}: {tr['distance_m'] / 1e3:.1f} km, "
-                  f"{tr['duration_s']:.0f} s; multibody SUV, aero drag on, tyres: warm start",
-                  fontsize=10)
+                  f"{tr['duration_s']:.0f} s; {result.get('model', 'multibody')} SUV, aero "
+                  "drag on, tyres: warm start", fontsize=10)
     ax1.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0),
                title="mechanism", title_fontsize=8)
     ax1.grid(axis="y", alpha=0.3)

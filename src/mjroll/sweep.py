@@ -74,7 +74,7 @@ DASK_CONNECT_TIMEOUT_S = 5.0
 # (benchmarks/bench_sweep.py; a multibody run is about 60-90x real time, a half-car run
 # about 25 000x). The progress bar rescales them by the runs that finished.
 RUN_COST_S = {"halfcar": (0.03, 4e-5), "conventional": (0.02, 1e-5),
-              "multibody": (0.3, 0.0135)}
+              "multibody": (0.3, 0.0135), "kcmap": (0.3, 0.0012)}
 # CPU time a worker takes to start: a fresh interpreter importing numpy, pandas and mjroll
 # (0.3 s), then the warm-up (0.15 s); measured 0.45-0.5 s.
 WORKER_START_S = 0.5
@@ -730,27 +730,39 @@ def _minutes(seconds: float) -> str:
     return f"{seconds:.0f} s" if seconds < 90 else f"{seconds / 60:.0f} min"
 
 
+def _warmups(specs: Sequence[RunSpec]) -> list:
+    """The kernel sets ``specs`` need, as (name, start, estimate_s): the multibody
+    callback's and the K&C-map vehicle's."""
+    out = []
+    models = {s.model for s in specs}
+    if "multibody" in models:
+        from mjroll.multibody import sim as mb
+
+        out.append(("multibody-callback", mb.kernel_warmup, mb.COMPILE_ESTIMATE_S["callback"]))
+    if "kcmap" in models:
+        from mjroll.kcmap import sim as ks
+
+        out.append(("kcmap", ks.kernel_warmup, ks.COMPILE_ESTIMATE_S))
+    return out
+
+
 def _compile_before_the_workers(specs: Sequence[RunSpec]) -> None:
-    """The multibody kernels compiled once, here, before the local workers start (they then
+    """The compiled kernels compiled once, here, before the local workers start (they then
     load them from the disk cache): on an empty cache every worker would otherwise compile
     them at once, and say so where no one sees it (a worker's stderr)."""
-    if any(s.model == "multibody" for s in specs):
-        from mjroll.multibody.sim import kernel_warmup
-
-        warm = kernel_warmup()
+    for _, start, _ in _warmups(specs):
+        warm = start()
         if warm is not None:
             warm.wait()
 
 
 def _compile_s(specs: Sequence[RunSpec]) -> float:
-    """The expected duration of :func:`_compile_before_the_workers` [s]: the multibody
-    kernels' compile when they are not in the disk cache yet, else nothing."""
-    if not any(s.model == "multibody" for s in specs):
-        return 0.0
+    """The expected duration of :func:`_compile_before_the_workers` [s]: the kernels'
+    compile when they are not in the disk cache yet, else nothing."""
     from mjroll import compiled
-    from mjroll.multibody.sim import COMPILE_ESTIMATE_S
 
-    return 0.0 if compiled.compiled_before("multibody-callback") else COMPILE_ESTIMATE_S["callback"]
+    return sum(0.0 if compiled.compiled_before(name) else est
+               for name, _, est in _warmups(specs))
 
 
 def default_workers(specs: Sequence[RunSpec]) -> int:

@@ -4,7 +4,13 @@ from __future__ import annotations
 
 import sys
 
-from mjroll.cli.common import out_dir, print_json, report_written
+from mjroll.cli.common import (
+    add_alignment_options,
+    alignment_from_args,
+    out_dir,
+    print_json,
+    report_written,
+)
 
 
 def register(sub) -> None:
@@ -25,6 +31,16 @@ def register(sub) -> None:
     p.add_argument("--out", metavar="DIR", help="output directory (default runs/kc...)")
     p.add_argument("--force", action="store_true",
                    help="replace a result of other inputs in --out")
+    p.add_argument("--maps", metavar="FILE.json",
+                   help="instead of the K&C report, write the K&C maps of the vehicle in "
+                   "effect (what --model kcmap drives: per corner wheel-centre position, "
+                   "carrier rotation, toe, camber, spring force and damping against travel "
+                   "and rack; compliance matrices; anti-roll bars; masses) as JSON "
+                   "(docs/kcmap.md, 'The maps file'); derived on first use, 5-15 s, "
+                   "then read from the cache")
+    g = p.add_argument_group("the maps' static alignment (with --maps: the maps are measured "
+                             "on the car with it, as --model kcmap runs with it)")
+    add_alignment_options(g)
     p.add_argument("--json", action="store_true",
                    help="print the figures and ranges as JSON only")
     p.set_defaults(func=run)
@@ -58,6 +74,14 @@ def run(args) -> int:
     from mjroll.vehicle import load_vehicle
 
     veh = load_vehicle(args.vehicle)
+    if args.maps:
+        return write_map_file(args, veh)
+    for flag in ("toe", "camber", "toe_front", "toe_rear", "camber_front", "camber_rear"):
+        if getattr(args, flag) is not None:
+            from mjroll.errors import InputError
+
+            raise InputError("applies to --maps (the K&C report is of the car at zero "
+                             "alignment)", source="--" + flag.replace("_", "-"))
     ident = identity(args)
     out = out_dir(args.out, loc.default_dir(ident))
     earlier = loc.claim(out, ident, RESULT_FILES, args.force)
@@ -104,4 +128,41 @@ def run(args) -> int:
           f"{len(report['ranges'])} met" + ("; outside: " + ", ".join(
               f"{r['axle']} {r['figure']}" for r in outside) if outside else ""))
     report_written(paths)
+    return 0
+
+
+def write_map_file(args, veh) -> int:
+    """``mjroll kc --maps FILE``: the maps as JSON, and what they predict of the rig."""
+    from mjroll.errors import InputError
+    from mjroll.kcmap.maps import map_figures, vehicle_maps, write_maps
+    from mjroll.output import check_output_file, transaction
+
+    if args.out or args.force:
+        raise InputError("writes one file, the maps; --out and --force are for the K&C "
+                         "report", source="--maps")
+    path = check_output_file(args.maps, "--maps", (".json",))
+    if not args.json:
+        print("K&C maps: reading the cache or measuring them on the rig (5-15 s) ...",
+              file=sys.stderr, flush=True)
+    maps = vehicle_maps(veh, args.suspension, alignment_from_args(args))
+    with transaction():
+        write_maps(maps, path)
+    figures = map_figures(maps)
+    if args.json:
+        print_json({"maps": str(path), "key": maps.key, "suspension": maps.suspension,
+                    "figures": figures})
+        return 0
+    print(f"K&C maps of the {maps.suspension} suspension (key {maps.key}): "
+          f"{len(maps.travel_m)} travels x {len(maps.rack_m)} rack lines, unsprung "
+          f"{maps.hub_mass_kg[0] + maps.wheel_mass_kg[0]:.1f} / "
+          f"{maps.hub_mass_kg[2] + maps.wheel_mass_kg[2]:.1f} kg (front / rear)")
+    deg = 57.29577951308232
+    for axle in ("front", "rear"):
+        g = figures[axle]
+        print(f"  {axle:5s}: wheel rate {g['wheel_rate_Npm'] / 1e3:.2f} N/mm, bump steer "
+              f"{g['bump_steer_rad_per_m'] * deg:+.2f} deg/m, camber gain "
+              f"{g['camber_gain_rad_per_m'] * deg:+.2f} deg/m, brake steer "
+              f"{g['brake_steer_toe_in_rad_per_N'] * deg * 1e3:+.4f} deg/kN, roll stiffness "
+              f"{g['roll_stiffness_Nm_per_rad'] / deg:.0f} N m/deg")
+    print(f"wrote {path}")
     return 0

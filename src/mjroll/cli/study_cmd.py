@@ -26,7 +26,8 @@ def register(sub) -> None:
     ssub.required = True
     r = ssub.add_parser(
         "routes", help="one speed trace on flat, curved, graded and ISO 8608 A-C roads",
-        description="Drive the multibody SUV (aero drag on, tyres from a warm start: the "
+        description="Drive the multibody SUV (or --model kcmap, the K&C-map vehicle, "
+        "docs/kcmap.md; aero drag on, tyres from a warm start: the "
         "study's own conditions, unlike mjroll run's cold start; docs/glossary.md) with the "
         "route's driver "
         "profile over: the flat straight road, a straight smooth route (a check: the flat "
@@ -46,6 +47,9 @@ def register(sub) -> None:
     r.add_argument("--seed", type=seed_number, default=1,
                    help="seed of the ISO 8608 surfaces, 0..2^63-1 (default 1)")
     r.add_argument("--vehicle", metavar="FILE", help="vehicle TOML file (default: built-in SUV)")
+    r.add_argument("--model", choices=("multibody", "kcmap"), default="multibody",
+                   help="the vehicle model (default multibody; kcmap: the K&C-map vehicle, "
+                   "docs/kcmap.md)")
     r.add_argument("--out", metavar="DIR",
                    help="output directory (default runs/study_routes_ROUTE...)")
     r.add_argument("--force", action="store_true",
@@ -95,8 +99,10 @@ def identity(args) -> dict:
 
     stem, inputs = loc.route_subject(args.route)
     inputs.update({"length_m": args.length_m, "seed": args.seed if args.seed != 1 else None,
-                   "vehicle": loc.file_input(args.vehicle)})
-    tags = [args.length_m and f"{loc.num(args.length_m)}m", *loc.vehicle_tags(args)]
+                   "vehicle": loc.file_input(args.vehicle),
+                   "model": args.model if args.model != "multibody" else None})
+    tags = [args.length_m and f"{loc.num(args.length_m)}m",
+            args.model != "multibody" and args.model, *loc.vehicle_tags(args)]
     return loc.identity("study routes", ["study_routes", stem, *tags], inputs)
 
 
@@ -123,9 +129,10 @@ def run_routes(args) -> int:
     from mjroll.study import MECHANISMS_SHOWN, route_study, write_route_study
 
     result, paths = _study(
-        args, identity(args), ("route",), RESULT_FILES, f"study routes ({args.route})",
+        args, identity(args), ("route",), RESULT_FILES, f"study routes ({args.route}, {args.model})",
         lambda progress: route_study(args.route, length_m=args.length_m, seed=args.seed,
-                                     vehicle=args.vehicle, progress=progress),
+                                     vehicle=args.vehicle, progress=progress,
+                                     model=args.model),
         write_route_study)
     if args.json:
         print_json(result)
