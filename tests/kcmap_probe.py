@@ -4,10 +4,9 @@ half-cars with them) and with a vehicle file, and saves the figures of both for
 ``tests/test_kcmap.py``.
 
 ``python tests/kcmap_probe.py OUT.json [VEHICLE.toml]``, in the mode of the process: the
-test runs it with ``MJROLL_PURE_PYTHON=1`` (the kernels interpreted: the compiled K&C-map
-step takes minutes to compile on a cold cache, which the test budget has not;
-``benchmarks/bench_kcmap.py --bitwise`` shows the compiled step gives the same numbers bit
-for bit). The maps come from the cache the calling test filled.
+test runs it with ``MJROLL_PURE_PYTHON=1`` (the kernels interpreted, the reference:
+``benchmarks/bench_kcmap.py --bitwise`` holds the compiled step to it bit for bit, and
+``tests/test_compare.py`` runs the compiled step). The maps come from the cache the calling test filled.
 """
 
 import json

@@ -3,9 +3,9 @@ multibody car's, its energy balance, its cache, its commands.
 
 Lean on purpose: the maps are derived twice (the default SUV and a vehicle file, some 10 s
 each on a cold cache), the runs are 9 s of a trace in one interpreted subprocess (the
-compiled K&C-map step takes minutes to compile on a cold cache; benchmarks/bench_kcmap.py
---bitwise holds the compiled step to the interpreted one bit for bit, and runs the whole
-cycles and routes of docs/kcmap.md)."""
+reference: benchmarks/bench_kcmap.py --bitwise holds the compiled step to it bit for bit,
+and runs the whole cycles and routes of docs/kcmap.md; tests/test_compare.py runs the
+compiled step)."""
 
 import json
 import math
@@ -158,20 +158,23 @@ def test_maps_reproduce_the_rig_between_their_points(maps0):
 
 
 def test_the_cache_derives_once_and_keys_the_inputs(maps0, soft_file):
-    """Read back from the disk cache (nothing derived, the same arrays); the key holds the
-    inputs: another alignment, suspension, bar or bushing, another key."""
+    """Read back from the disk cache (nothing derived, the same arrays), for any static
+    alignment (the maps are measured at the design alignment; the run's is the wheel's
+    rotation on its carrier); the key holds the suspension's inputs: another suspension,
+    bar or bushing, another key."""
     km._MEMORY.clear()
     n = len(km.DERIVED)
-    again = km.maps_for("compliant", None, ALIGNED)
-    assert len(km.DERIVED) == n and again is not maps0 and again.key == maps0.key
-    np.testing.assert_array_equal(again.curves, maps0.curves)
-    np.testing.assert_array_equal(again.compliance, maps0.compliance)
+    for al in (ALIGNED, Alignment()):
+        again = km.maps_for("compliant", None, al)
+        assert len(km.DERIVED) == n and again is not maps0 and again.key == maps0.key
+        np.testing.assert_array_equal(again.curves, maps0.curves)
+        np.testing.assert_array_equal(again.compliance, maps0.compliance)
+        assert again.alignment_rad["camber_front_rad"] == al.camber_front_rad
     soft = load_vehicle(str(soft_file)).suspension.overrides()
-    keys = {km.cache_key("compliant", None, ALIGNED), km.cache_key("rigid", None, ALIGNED),
-            km.cache_key("compliant", None, Alignment()),
-            km.cache_key("compliant", {"anti_roll_bar_Nm_per_deg": {"rear": 200.0}}, ALIGNED),
-            km.cache_key("compliant", soft, ALIGNED)}
-    assert len(keys) == 5
+    keys = {km.cache_key("compliant", None), km.cache_key("rigid", None),
+            km.cache_key("compliant", {"anti_roll_bar_Nm_per_deg": {"rear": 200.0}}),
+            km.cache_key("compliant", soft)}
+    assert len(keys) == 4
 
 
 def test_a_short_trace_agrees_with_the_multibody_car(probe):
@@ -218,8 +221,7 @@ def test_a_bushing_change_moves_both_models_the_same_way(probe, maps0, soft_file
     the rolling loss rises (0.21 % for the multibody car on this trace); the K&C-map
     vehicle's change is the multibody car's within 25 %."""
     soft = probe["vehicle"]
-    key = km.cache_key("compliant", load_vehicle(str(soft_file)).suspension.overrides(),
-                       ALIGNED)
+    key = km.cache_key("compliant", load_vehicle(str(soft_file)).suspension.overrides())
     assert soft["kcmap_key"] == key != maps0.key
     loss = {m: (soft["figures"]["rolling_loss_J"][m], probe["base"]["figures"]
                 ["rolling_loss_J"][m]) for m in ("kcmap", "multibody")}

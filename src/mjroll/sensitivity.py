@@ -184,7 +184,8 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
               "on the K&C rig (0.032 at 0.25 MN/m; docs/sensitivity.md), inside the "
               "0.01-0.05 deg/kN measured on production rear axles (Olschewski & Fang, World "
               "Electric Vehicle Journal 15(7):310, 2024)", kind="vehicle",
-              limits=(1e5, 1e9), models=("multibody",), label="rear compliance steer"),
+              limits=(1e5, 1e9), models=("multibody", "kcmap"),
+              label="rear compliance steer"),
     Parameter("iri_m_per_km", 1.0, 2.7, "m/km",
               "the route's ISO 8608 surface scaled to this IRI: from a new pavement's "
               "(about 1 m/km, chosen) to the 170 in/mi = 2.7 m/km above which US highway "
@@ -400,7 +401,7 @@ def check_study(study: Study) -> None:
                          source="--model")
     if study.model == "conventional":
         raise InputError("the conventional approach is every run's reference, not a model "
-                         "to study (use halfcar or multibody)", source="--model")
+                         "to study (use halfcar, kcmap or multibody)", source="--model")
     if not study.params:
         raise InputError("no parameter to vary (the default table of this model is empty)",
                          source="--vary")
@@ -794,31 +795,12 @@ def prebuild_tyres(specs: Sequence[SampleSpec], workers: int,
     for s in specs:
         if s.vehicle_obj is not None:
             tyres.setdefault(repr(s.vehicle_obj.tyre.params), s.vehicle_obj)
-    from mjroll.resources import cache_root
-
-    if len(tyres) < 2 or workers < 2 or cache_root() is None:   # no disk cache: no sharing
+    if len(tyres) < 2 or workers < 2:
         return
-    from mjroll.errors import MjrollError
-    from mjroll.workers import WorkerDied, WorkerPool
+    from mjroll.sweep import prebuild
 
-    if log:
-        log(f"building or loading {len(tyres)} tyre models (one per ISO coefficient) on "
-            f"{min(workers, len(tyres))} processes")
-    import time
-
-    done, last = 0, time.monotonic()
-    try:
-        with WorkerPool(min(workers, len(tyres)), initializer=None) as pool:
-            for _, ok, value in pool.imap_unordered("mjroll.sensitivity:build_tyre",
-                                                    list(tyres.values())):
-                if not ok:     # the run itself will build it, and report what went wrong
-                    break
-                done += 1
-                if log and (time.monotonic() - last >= 5.0 or done == len(tyres)):
-                    last = time.monotonic()
-                    log(f"{done} of {len(tyres)} tyre models ready")
-    except WorkerDied as exc:
-        raise MjrollError(f"the study's worker processes cannot start: {exc}") from None
+    prebuild("mjroll.sensitivity:build_tyre", list(tyres.values()), workers,
+             "tyre models (one per ISO coefficient)", log)
 
 
 def batch_size(specs: Sequence[SampleSpec], workers: int) -> int:

@@ -756,6 +756,75 @@ def _compile_before_the_workers(specs: Sequence[RunSpec]) -> None:
             warm.wait()
 
 
+def build_maps(item) -> str:
+    """Derive (or load) the K&C maps of ``item``, a (vehicle, suspension variant or None)
+    pair (:func:`mjroll.kcmap.maps.vehicle_maps`, kept on disk); the worker task of
+    :func:`prebuild_maps`."""
+    from mjroll.kcmap.maps import vehicle_maps
+
+    vehicle, suspension = item
+    return vehicle_maps(vehicle, suspension).key
+
+
+def prebuild_maps(specs: Sequence[RunSpec], workers: int,
+                  log: Callable[[str], None] | None = None) -> None:
+    """Derive the K&C maps of the distinct suspensions of the K&C-map vehicle's runs in
+    ``specs`` that are not in the disk cache yet (about 10 s each; a study that varies a
+    bushing has one per sample) on up to ``workers`` processes, before the runs: else the
+    workers, each starting with runs of the same suspension, would each derive its maps."""
+    from mjroll.kcmap.maps import maps_cached
+    from mjroll.vehicle import load_vehicle
+
+    todo: dict = {}
+    loaded: dict = {}
+    for s in specs:
+        if s.model != "kcmap":
+            continue
+        veh = s.vehicle_obj
+        if veh is None:
+            veh = loaded.get(s.vehicle) or loaded.setdefault(s.vehicle, load_vehicle(s.vehicle))
+        variant = getattr(s, "suspension", None) or None
+        if not maps_cached(veh, variant):
+            spec = getattr(veh, "suspension", None)
+            ident = repr((variant, spec.model if spec is not None else None,
+                          spec.overrides() if spec is not None else None))
+            todo.setdefault(ident, (veh, variant))
+    if todo:
+        prebuild("mjroll.sweep:build_maps", list(todo.values()), workers,
+                 "K&C maps (one per suspension) on the multibody car's rig", log)
+
+
+def prebuild(task: str, items: list, workers: int, what: str,
+             log: Callable[[str], None] | None = None) -> None:
+    """``task`` (a worker function, ``module:name``) on each of ``items`` on up to
+    ``workers`` processes, what it builds kept in the disk cache for the runs (with no
+    disk cache there is nothing to share: the runs build their own). ``what`` names the
+    items in the log ("tyre models (one per ...)")."""
+    import time
+
+    from mjroll.errors import MjrollError
+    from mjroll.resources import cache_root
+    from mjroll.workers import WorkerDied, WorkerPool
+
+    if cache_root() is None or not items:
+        return
+    n = max(1, min(workers, len(items)))
+    if log:
+        log(f"building or loading {len(items)} {what} on {n} process{'es' if n > 1 else ''}")
+    done, last = 0, time.monotonic()
+    try:
+        with WorkerPool(n, initializer=None) as pool:
+            for _, ok, _value in pool.imap_unordered(task, items):
+                if not ok:     # the run itself will build it, and report what went wrong
+                    break
+                done += 1
+                if log and (time.monotonic() - last >= 5.0 or done == len(items)):
+                    last = time.monotonic()
+                    log(f"{done} of {len(items)} {what.split(' (')[0]} ready")
+    except WorkerDied as exc:
+        raise MjrollError(f"the worker processes cannot start: {exc}") from None
+
+
 def _compile_s(specs: Sequence[RunSpec]) -> float:
     """The expected duration of :func:`_compile_before_the_workers` [s]: the kernels'
     compile when they are not in the disk cache yet, else nothing."""
@@ -876,6 +945,7 @@ def run_sweep(
                 f"{_minutes(expected)} (their cost measured on a 2-core machine)")
         if n > 1:
             _compile_before_the_workers(todo)
+            prebuild_maps(todo, n, log)
         outcomes = (_run_inline(order, runner) if n == 1 else
                     _run_processes(order, runner, n, tick=getattr(progress, "tick", None),
                                    batch=batch))

@@ -56,7 +56,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import mujoco
@@ -97,7 +97,8 @@ class KcMaps:
     suspension: str
     overrides: dict | None
     key: str
-    alignment_rad: dict             # the static alignment the maps were measured with
+    alignment_rad: dict             # the static alignment of the car they are for (the maps
+    #                                 are measured at the design alignment: maps_for)
     travel_m: np.ndarray            # (nz,) uniform
     rack_m: np.ndarray              # (nr,) uniform
     curves: np.ndarray              # (4, nr, nz, NQ)
@@ -343,7 +344,9 @@ def design_rig(suspension: str = "compliant", overrides: dict | None = None, ali
 def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
                 progress=None, alignment=None) -> KcMaps:
     """Measure the maps on the rig (module docstring); a few hundred static solves, 5-15 s.
-    ``progress(fraction)`` is called as the solves go."""
+    ``progress(fraction)`` is called as the solves go. ``alignment``: the rig's static
+    alignment (default the design's, where :func:`maps_for` measures; another one only to
+    compare, docs/kcmap.md: the maps' key does not hold it)."""
     from scipy.interpolate import CubicSpline
 
     from mjroll.vehicle import Alignment
@@ -480,7 +483,7 @@ def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
     chassis_mass, com, inertia, total, origin = _body_remainder(
         suspension, overrides, wc0, hub_mass, wheel_mass, wheel_inertia, al)
     return KcMaps(
-        suspension=suspension, overrides=overrides, key=cache_key(suspension, overrides, al),
+        suspension=suspension, overrides=overrides, key=cache_key(suspension, overrides),
         alignment_rad=_alignment_dict(al),
         travel_m=z_grid, rack_m=np.array(RACK_M), curves=curves, compliance=comp,
         anti_roll_Npm=k_bar, design_wc_m=wc0, contact_offset_m=contact_offset,
@@ -644,13 +647,10 @@ def _alignment_dict(alignment) -> dict:
                                                      "toe_rear_rad", "camber_rear_rad")}
 
 
-def cache_key(suspension: str, overrides: dict | None, alignment=None) -> str:
-    """The maps' cache key: the suspension's inputs, the static alignment and the deriving
-    code's source."""
-    from mjroll.vehicle import Alignment
-
+def cache_key(suspension: str, overrides: dict | None) -> str:
+    """The maps' cache key: the suspension's inputs and the deriving code's source (the
+    maps are measured at the design alignment, :func:`maps_for`)."""
     doc = {"suspension": suspension, "overrides": overrides or {}, "code": _code_digest(),
-           "alignment": _alignment_dict(alignment or Alignment()),
            "grid": [TRAVEL_M, RACK_M, COMPLIANCE_STEPS, ROLL_STEP_RAD], "format": FORMAT}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=float).encode()
                           ).hexdigest()[:24]
@@ -695,48 +695,58 @@ DERIVED: list = []
 
 def maps_for(suspension: str = "compliant", overrides: dict | None = None, alignment=None,
              progress=None) -> KcMaps:
-    """The maps of a suspension with a static ``alignment`` (:class:`mjroll.vehicle.Alignment`,
-    default none): from this process's memory, else from the disk cache
-    (``<cache>/kcmap/<key>.npz``), else derived (:func:`derive_maps`) and stored there.
-    Without a disk cache (``MJROLL_CACHE_DIR=""``) each process derives them once."""
+    """The maps of a suspension, for a car with the static ``alignment``
+    (:class:`mjroll.vehicle.Alignment`, default none): from this process's memory, else from
+    the disk cache (``<cache>/kcmap/<key>.npz``), else derived (:func:`derive_maps`) and
+    stored there. Without a disk cache (``MJROLL_CACHE_DIR=""``) each process derives them
+    once.
+
+    The maps are measured at the design alignment, once per suspension: the static toe and
+    camber are a rotation of the wheel on its carrier (the multibody car's shim,
+    :func:`mjroll.multibody.linkage.shim_rotation`), which the K&C-map vehicle applies as
+    the multibody car does; the returned maps carry ``alignment`` for that (and for the
+    toe and camber of their file). Measured at the run's alignment instead (toe 0.2 deg,
+    camber -1 deg: the rig's pads at the cambered wheels' contact points), FTP-75's rolling
+    loss differs by 2e-6 and the toe by 1e-4 deg RMS (docs/kcmap.md)."""
     from mjroll.resources import cache_root
 
-    key = cache_key(suspension, overrides, alignment)
+    key = cache_key(suspension, overrides)
     got = _MEMORY.get(key)
-    if got is not None:
-        return got
-    root = cache_root()
-    path = None if root is None else root / "kcmap" / f"{key}.npz"
-    if path is not None and path.is_file():
-        try:
-            got = load_maps(path)
-        except (OSError, ValueError, KeyError):   # a damaged or foreign file: derive anew
-            got = None
     if got is None:
-        got = derive_maps(suspension, overrides, progress=progress, alignment=alignment)
-        DERIVED.append(key)
-        if path is not None:
+        root = cache_root()
+        path = None if root is None else root / "kcmap" / f"{key}.npz"
+        if path is not None and path.is_file():
             try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                save_maps(got, path)
-            except OSError:   # a read-only cache: keep them in memory only
-                pass
-    _MEMORY[key] = got
-    return got
+                got = load_maps(path)
+            except (OSError, ValueError, KeyError):   # a damaged or foreign file: derive anew
+                got = None
+        if got is None:
+            got = derive_maps(suspension, overrides, progress=progress)
+            DERIVED.append(key)
+            if path is not None:
+                try:
+                    path.parent.mkdir(parents=True, exist_ok=True)
+                    save_maps(got, path)
+                except OSError:   # a read-only cache: keep them in memory only
+                    pass
+        _MEMORY[key] = got
+    from mjroll.vehicle import Alignment
+
+    return replace(got, alignment_rad=_alignment_dict(alignment or Alignment()))
 
 
-def _vehicle_key(vehicle, suspension: str | None, alignment) -> str:
+def _vehicle_key(vehicle, suspension: str | None) -> str:
     spec = getattr(vehicle, "suspension", None)
     variant = suspension or (spec.model if spec is not None else "compliant")
-    return cache_key(variant, spec.overrides() if spec is not None else None, alignment)
+    return cache_key(variant, spec.overrides() if spec is not None else None)
 
 
-def maps_cached(vehicle, suspension: str | None = None, alignment=None) -> bool:
+def maps_cached(vehicle, suspension: str | None = None) -> bool:
     """True when :func:`vehicle_maps` of these inputs loads its maps (from this process's
     memory or the disk cache) rather than deriving them."""
     from mjroll.resources import cache_root
 
-    key = _vehicle_key(vehicle, suspension, alignment)
+    key = _vehicle_key(vehicle, suspension)
     root = cache_root()
     return key in _MEMORY or (root is not None and (root / "kcmap" / f"{key}.npz").is_file())
 
@@ -744,7 +754,7 @@ def maps_cached(vehicle, suspension: str | None = None, alignment=None) -> bool:
 def vehicle_maps(vehicle, suspension: str | None = None, alignment=None,
                  progress=None) -> KcMaps:
     """The maps of ``vehicle`` (:class:`mjroll.vehicle.Vehicle`): its ``[suspension]``
-    variant (or ``suspension``) and overrides, with the static ``alignment``."""
+    variant (or ``suspension``) and overrides, for the static ``alignment``."""
     spec = getattr(vehicle, "suspension", None)
     variant = suspension or (spec.model if spec is not None else "compliant")
     overrides = spec.overrides() if spec is not None else None

@@ -54,10 +54,6 @@ class KcPlant:
         if suspension != self.maps.suspension:
             raise InputError(f"the maps are of the {self.maps.suspension} suspension, the run "
                              f"asks for the {suspension} one", source="suspension")
-        got = {k: float(getattr(alignment, k)) for k in self.maps.alignment_rad}
-        if got != self.maps.alignment_rad:
-            raise InputError("the maps were measured with another static alignment",
-                             source="alignment")
         self.alignment = alignment
         return km.load(self.maps)
 
@@ -274,6 +270,14 @@ class KcStepper(Stepper):
         return out
 
 
+def check_vehicle(vehicle) -> None:
+    """The multibody car's check (:func:`mjroll.multibody.sim.check_vehicle`): the maps are
+    measured on its MJCF, built for the built-in SUV."""
+    from mjroll.multibody.sim import check_vehicle as check
+
+    check(vehicle)
+
+
 def _mb_alignment(alignment):
     from mjroll.vehicle import Alignment
 
@@ -285,7 +289,7 @@ def _mb_alignment(alignment):
 
 #: wall seconds, on a 2-core machine, of what a first K&C-map run does once: compiling its
 #: kernels on an empty cache (``python benchmarks/bench_compile.py --mode kcmap``), and
-#: deriving the maps of a vehicle and alignment on the multibody car's rig
+#: deriving the maps of a vehicle on the multibody car's rig
 #: (``python benchmarks/bench_kcmap.py --fresh-maps``): the notices' estimates
 COMPILE_ESTIMATE_S = 26.0
 DERIVE_ESTIMATE_S = 10.0
@@ -335,9 +339,9 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     spec = getattr(vehicle, "suspension", None)
     suspension = options.get("suspension") or (spec.model if spec is not None else "compliant")
     align = _mb_alignment(alignment)
-    if not maps_cached(vehicle, suspension, align):
-        _c.announce("deriving the K&C maps of this vehicle and alignment on the multibody "
-                    "car's rig (once", DERIVE_ESTIMATE_S)
+    if not maps_cached(vehicle, suspension):
+        _c.announce("deriving the K&C maps of this vehicle on the multibody car's rig "
+                    "(once", DERIVE_ESTIMATE_S)
     maps = vehicle_maps(vehicle, suspension, align)
     res = mb.simulate(cycle, vehicle, tyre, alignment, options, plant=KcPlant(maps))
     s = res.summary
