@@ -21,9 +21,14 @@ a shared machine (its load average is printed beside them):
            ``mjroll paper`` (long)
   studies  ``mjroll study routes`` (the 5 km rural road) and ``mjroll study compliance
            --quick``; ``--full`` also the whole ``mjroll study compliance``: wall and CPU
+  kcmap    the K&C-map vehicle: ``mjroll run ftp75 --model kcmap --toe 0.2 --camber -1``
+           on an empty cache (its kernels compiled, its maps derived, the EBM table built)
+           and then on that cache, and the multibody car's same run (cached): wall, CPU,
+           the run's own CPU time (``cpu_time_s``) and the ratios; ``--repeat`` of each
 
     .venv/bin/python benchmarks/bench_readme.py
-        [--parts first,ftp75,halfcar,interp,paper,studies] [--repeat 2] [--full] [--json]
+        [--parts first,ftp75,halfcar,interp,paper,studies,kcmap] [--repeat 2] [--full]
+        [--json]
 
 Progress on stderr; the table (``--json``: one JSON object) on stdout.
 """
@@ -42,7 +47,7 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PARTS = ("first", "ftp75", "halfcar", "interp", "paper", "studies")
+PARTS = ("first", "ftp75", "halfcar", "interp", "paper", "studies", "kcmap")
 
 
 def log(msg):
@@ -206,6 +211,32 @@ def part_studies(a, tmp, env):
     return out
 
 
+def part_kcmap(a, tmp, env):
+    args = ("run", "ftp75", "--toe", "0.2", "--camber", "-1", "--json")
+    out = {"first": [], "runs": []}
+    for i in range(a.repeat):
+        cache = Path(tmp) / f"kc_empty{i}"
+        cache.mkdir()
+        log(f"kcmap {i + 1}/{a.repeat}: first run on an empty cache, then cached, then the "
+            "multibody car")
+        load = os.getloadavg()[0]
+        cold = mjroll(*args, "--model", "kcmap", "--out", Path(tmp) / f"kc_first{i}",
+                      env=environ(MJROLL_CACHE_DIR=cache), watch="compiling")
+        shutil.rmtree(cache)
+        warm = mjroll(*args, "--model", "kcmap", "--out", Path(tmp) / f"kc{i}", env=env)
+        mb = mjroll(*args, "--model", "multibody", "--out", Path(tmp) / f"kc_mb{i}", env=env)
+        kc_s, mb_s = json.loads(warm[2]), json.loads(mb[2])
+        out["first"].append({"load": load, "first_wall_s": cold[0], "first_cpu_s": cold[1],
+                             "notice_s": cold[3], "cached_wall_s": warm[0],
+                             "ratio_wall": cold[0] / warm[0]})
+        out["runs"].append({"load": load, "kcmap_wall_s": warm[0], "kcmap_cpu_s": warm[1],
+                            "kcmap_run_cpu_s": kc_s["cpu_time_s"], "multibody_wall_s": mb[0],
+                            "multibody_cpu_s": mb[1], "multibody_run_cpu_s": mb_s["cpu_time_s"],
+                            "ratio_wall": mb[0] / warm[0],
+                            "ratio_run_cpu": mb_s["cpu_time_s"] / kc_s["cpu_time_s"]})
+    return out
+
+
 def table(res) -> str:
     lines = [f"machine: {res['cores']} cores, load average {res['load_start']:.2f} at the start, "
              f"{res['load_end']:.2f} at the end"]
@@ -249,6 +280,18 @@ def table(res) -> str:
         for name, r in res["studies"].items():
             lines.append(f"  {name}: {r['wall_s']:.0f} s wall ({r['cpu_s']:.0f} s CPU), "
                          f"load {r['load']:.1f} at its start")
+    if "kcmap" in res:
+        lines += ["", "K&C-map vehicle, `mjroll run ftp75 --toe 0.2 --camber -1 --model kcmap`"]
+        for p in res["kcmap"]["first"]:
+            notice = f"{p['notice_s']:.1f} s" if p["notice_s"] is not None else "none"
+            lines.append(f"  load {p['load']:.1f}: first run {p['first_wall_s']:.1f} s wall "
+                         f"({p['first_cpu_s']:.1f} s CPU, notice at {notice}), cached "
+                         f"{p['cached_wall_s']:.1f} s: {p['ratio_wall']:.2f}x")
+        for r in res["kcmap"]["runs"]:
+            lines.append(f"  cached, against --model multibody: command {r['kcmap_wall_s']:.1f}"
+                         f" s against {r['multibody_wall_s']:.1f} s wall ({r['ratio_wall']:.1f}x)"
+                         f"; the run's CPU {r['kcmap_run_cpu_s']:.2f} s against "
+                         f"{r['multibody_run_cpu_s']:.1f} s ({r['ratio_run_cpu']:.1f}x)")
     return "\n".join(lines)
 
 

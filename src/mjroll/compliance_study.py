@@ -112,9 +112,10 @@ def rig_task(vehicle, full: bool = True) -> dict:
     return kc.human_figures(res["figures"])
 
 
-def run_task(cycle, vehicle, suspension: str) -> dict:
-    """One multibody run (static toe 0.2 deg, camber -1 deg, thermal off): the rolling
-    loss and the mean toe of each axle while moving [deg]."""
+def run_task(cycle, vehicle, suspension: str, model: str = "multibody") -> dict:
+    """One run of ``model`` (the multibody car or the K&C-map vehicle derived from it;
+    static toe 0.2 deg, camber -1 deg, thermal off): the rolling loss and the mean toe of
+    each axle while moving [deg]."""
     from mjroll.run import run_cycle
     from mjroll.vehicle import Alignment
 
@@ -122,14 +123,16 @@ def run_task(cycle, vehicle, suspension: str) -> dict:
                             camber_front_deg=STATIC_CAMBER_DEG,
                             camber_rear_deg=STATIC_CAMBER_DEG)
     t0 = time.perf_counter()
-    r = run_cycle(cycle, "multibody", vehicle=vehicle, alignment=al,
+    r = run_cycle(cycle, model, vehicle=vehicle, alignment=al,
                   options={"suspension": suspension}, thermal="off")
     ts, s = r.timeseries, r.summary
     moving = ts["speed_mps"].to_numpy() > MOVING_SPEED_MPS
     out = {"rolling_loss_J": s["rolling_loss_J"],
            "rolling_loss_conventional_J": s["rolling_loss_conventional_J"],
            "energy_balance_residual_rel": s["energy_balance_residual_rel"],
-           "loop_closure_max_m": s["loop_closure_max_m"], "wall_s": time.perf_counter() - t0}
+           # the K&C-map vehicle has no loop to close
+           "loop_closure_max_m": s.get("loop_closure_max_m", 0.0),
+           "wall_s": time.perf_counter() - t0}
     for axle, (left, right) in (("front", ("FL", "FR")), ("rear", ("RL", "RR"))):
         toe = 0.5 * (ts[f"toe_{left}_deg"].to_numpy() + ts[f"toe_{right}_deg"].to_numpy())
         out[f"{axle}_toe_mean_deg"] = float(np.mean(toe[moving]))
@@ -148,11 +151,13 @@ def run_task(cycle, vehicle, suspension: str) -> dict:
 
 
 def _task(kind: str, *args):
-    """The workers' entry: ``("rig", vehicle)`` or ``("run", cycle, vehicle, suspension)``."""
+    """The workers' entry: ``("rig", vehicle)`` or ``("run", cycle, vehicle, suspension,
+    model)``."""
     return rig_task(*args) if kind == "rig" else run_task(*args)
 
 
-def _run_tasks(tasks: list[tuple], workers: int, progress=None, weights=None) -> list:
+def _run_tasks(tasks: list[tuple], workers: int, progress=None, weights=None,
+               model: str = "multibody") -> list:
     """Every task's result, in the order of ``tasks`` (in this process when ``workers`` is
     1 or less)."""
     from mjroll.errors import MjrollError
@@ -172,7 +177,7 @@ def _run_tasks(tasks: list[tuple], workers: int, progress=None, weights=None) ->
 
     # between results, a progress line every few seconds (the runs take minutes)
     tick = None if progress is None else (lambda: progress(done / total))
-    with WorkerPool(min(workers, len(tasks)), init_args=(("multibody",),)) as pool:
+    with WorkerPool(min(workers, len(tasks)), init_args=((model,),)) as pool:
         try:
             for i, ok, value in pool.imap_unordered(_task, list(range(len(tasks))),
                                                     args=lambda i: tasks[i], tick=tick):
@@ -206,7 +211,7 @@ def moved_figures(figures: dict, base: dict) -> dict:
 
 def compliance_study(*, quick: bool = False, cycles=None, factors=None, vehicle=None,
                      workers: int | None = None, progress=None,
-                     full_rig: bool = True) -> dict:
+                     full_rig: bool = True, model: str = "multibody") -> dict:
     """Run the study (module docstring) and return its figures (JSON-ready).
 
     Parameters
@@ -220,6 +225,8 @@ def compliance_study(*, quick: bool = False, cycles=None, factors=None, vehicle=
     progress : ``progress(fraction)`` over the whole study, or None.
     full_rig : every K&C test per case (and the figures that moved), or the lateral force
         compliance steer alone (a quicker check).
+    model : the vehicle model that drives the cycles: ``"multibody"`` or ``"kcmap"`` (the
+        K&C-map vehicle, its maps derived from each case's compliant and rigid-joint car).
 
     Returns ``{"cases": [...], "rows": [...], "band": {...}, ...}``: per case its rig
     figures and the figures that moved; per case and cycle a row with
@@ -237,16 +244,25 @@ def compliance_study(*, quick: bool = False, cycles=None, factors=None, vehicle=
         weights.append(60.0 if full_rig else 10.0)   # as many seconds of a cycle
     for cyc in cyc_list:
         dur = float(cyc.duration_s)
-        tasks.append(("run", cyc, base.vehicle, "rigid"))
+        tasks.append(("run", cyc, base.vehicle, "rigid", model))
         weights.append(dur)
         for case in cases:
-            tasks.append(("run", cyc, case.vehicle, "compliant"))
+            tasks.append(("run", cyc, case.vehicle, "compliant", model))
             weights.append(dur)
     # the long runs first, so that the workers finish together
     order = sorted(range(len(tasks)), key=lambda i: -weights[i])
     n = workers if workers is not None else (os.cpu_count() or 1)
+    if model == "kcmap" and n > 1:
+        from mjroll.kcmap.sim import kernel_warmup
+        from mjroll.sweep import prebuild
+
+        warm = kernel_warmup()     # once here, not in every worker at once
+        if warm is not None:
+            warm.wait()
+        prebuild("mjroll.sweep:build_maps", [(t[2], t[3]) for t in tasks if t[0] == "run"
+                                             and t[1] is cyc_list[0]], n, "K&C maps")
     res_sorted = _run_tasks([tasks[i] for i in order], n, progress,
-                            [weights[i] for i in order])
+                            [weights[i] for i in order], model)
     results = [None] * len(tasks)
     for i, r in zip(order, res_sorted):
         results[i] = r
@@ -302,6 +318,7 @@ def compliance_study(*, quick: bool = False, cycles=None, factors=None, vehicle=
             "slope_rel_per_deg_per_kN": float(slope), "at_zero_rel": float(icpt)}
     return {
         "study": "rolling toe: compliant against rigid-joint suspension",
+        "model": model,
         "static_alignment_deg": {"toe": STATIC_TOE_DEG, "camber": STATIC_CAMBER_DEG,
                                  "axles": "both"},
         "tyre": "vehicle's (EBM), thermal off (operating condition)",
@@ -370,7 +387,9 @@ def study_figure(result: dict):
     handles, labels = ax1.get_legend_handles_labels()
     fig.legend(handles, labels, fontsize=8, loc="outside lower center", ncol=len(labels))
     al = result["static_alignment_deg"]
-    fig.suptitle(f"Rolling toe of the compliant SUV: static toe {al['toe']:g} deg, camber "
+    who = ("the K&C-map vehicle of the compliant SUV" if result.get("model") == "kcmap"
+           else "the compliant SUV")
+    fig.suptitle(f"Rolling toe of {who}: static toe {al['toe']:g} deg, camber "
                  f"{al['camber']:g} deg (both axles), EBM tyre in its operating condition")
     return fig
 

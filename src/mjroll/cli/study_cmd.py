@@ -74,6 +74,10 @@ def register(sub) -> None:
         "CPU at load average 5.5; benchmarks/bench_readme.py --parts studies [--full]).")
     c.add_argument("--quick", action="store_true",
                    help="the NEDC alone instead of NEDC, FTP-75 and HWFET")
+    c.add_argument("--model", choices=("multibody", "kcmap"), default="multibody",
+                   help="the vehicle model that drives the cycles (default multibody; "
+                   "kcmap: the K&C-map vehicle, its maps derived from each case's car, "
+                   "docs/kcmap.md)")
     c.add_argument("--workers", type=_positive_int, default=None, metavar="N",
                    help="local worker processes (default: one per CPU; 1 runs in-process)")
     c.add_argument("--out", metavar="DIR",
@@ -198,21 +202,24 @@ def run_compliance(args) -> int:
     from mjroll.cli import locations as loc
     from mjroll.compliance_study import compliance_study, write_compliance_study
 
+    kc = args.model != "multibody"
     ident = loc.identity("study compliance",
-                         ["study_compliance", "quick" if args.quick else ""],
-                         {"quick": args.quick})
+                         ["study_compliance", "quick" if args.quick else "",
+                          args.model if kc else ""],
+                         {"quick": args.quick, "model": args.model if kc else None})
     result, paths = _study(
         args, ident, (), COMPLIANCE_FILES,
-        "study compliance" + (" --quick" if args.quick else ""),
+        "study compliance" + (" --quick" if args.quick else "") + (f" ({args.model})"
+                                                                    if kc else ""),
         lambda progress: compliance_study(quick=args.quick, workers=args.workers,
-                                          progress=progress),
+                                          progress=progress, model=args.model),
         write_compliance_study)
     if args.json:
         print_json(result)
         return 0
     al = result["static_alignment_deg"]
     print(f"static toe {al['toe']:g} deg, camber {al['camber']:g} deg (both axles); "
-          f"{result['tyre']}; cycles: {', '.join(result['cycles'])}")
+          f"{result['tyre']}; cycles: {', '.join(result['cycles'])}; model {result['model']}")
     print(f"{'case':<36} {'rear lat. steer':>15} {'cycle':>7} {'rear toe extra':>15} "
           f"{'loss compliant/rigid':>21}")
     for r in result["rows"]:
