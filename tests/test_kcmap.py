@@ -256,3 +256,35 @@ def test_cli_writes_the_maps(tmp_path, capsys, maps0):
     assert "--toe" in capsys.readouterr().err
     assert main(["run", "nedc", "--model", "kcmap", "--rerun", str(tmp_path / "r.rrd")]) == 2
     assert "multibody" in capsys.readouterr().err
+
+
+def test_sweeps_derive_each_missing_suspension_once_before_their_workers(maps0, monkeypatch,
+                                                                       tmp_path):
+    """What a sweep hands its processes to derive before the runs: each suspension of a
+    K&C-map run whose maps are not cached, once (a repeated one, an alignment of a cached
+    one and another model's runs add nothing)."""
+    from types import SimpleNamespace
+
+    from mjroll import sweep
+    from mjroll.vehicle import default_vehicle
+
+    base = default_vehicle()
+    km.maps_for("compliant", None, ALIGNED)      # the default car's maps: in memory
+    path = tmp_path / "soft.toml"
+    path.write_text(base.to_toml() + "\n" + SOFT_TOML.replace("1.25e5", "2.0e5"))
+    soft = load_vehicle(str(path))
+    assert not km.maps_cached(soft)
+    got = []
+    monkeypatch.setattr(sweep, "prebuild", lambda task, items, workers, what, log=None:
+                        got.append((task, items, workers)))
+
+    def spec(model, veh, suspension=None):
+        return SimpleNamespace(model=model, vehicle_obj=veh, vehicle=None,
+                               suspension=suspension)
+
+    sweep.prebuild_maps([spec("kcmap", base), spec("kcmap", soft), spec("kcmap", soft),
+                         spec("multibody", soft), spec("kcmap", base, "rigid")], 2)
+    (task, items, workers), = got
+    assert task == "mjroll.sweep:build_maps" and workers == 2
+    want = [(True, None)] + ([] if km.maps_cached(base, "rigid") else [(False, "rigid")])
+    assert [(v is soft, s) for v, s in items] == want

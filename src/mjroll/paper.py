@@ -797,16 +797,16 @@ def render_report(findings: list[Finding], models: list[str], meta: dict,
         "",
     ]
     if meta["quick"]:
+        mb = ("; the multibody model runs the alignment grid on "
+              + ", ".join(QUICK_MULTIBODY_GRID_CYCLES) + " only (the other cycles "
+              "without alignment) and its cold starts on "
+              + ", ".join(QUICK_MULTIBODY_COLD_CYCLES) + " at "
+              + " and ".join(f"{a:g}" for a in QUICK_MULTIBODY_COLD_AMBIENTS_C)
+              + " degC only: its findings are judged on those") if "multibody" in models else ""
         lines += [("`--quick`: toe " + "/".join(f"{t:g}" for t in QUICK_TOE_DEG) + " deg x "
                    "camber " + "/".join(f"{c:g}" for c in QUICK_CAMBER_DEG) + " deg, cold "
                    "starts at " + " and ".join(f"{a:g}" for a in QUICK_COLD_AMBIENTS_C)
-                   + " degC; the multibody model runs the alignment grid on "
-                   + ", ".join(QUICK_MULTIBODY_GRID_CYCLES) + " only (the other cycles "
-                   "without alignment) and its cold starts on "
-                   + ", ".join(QUICK_MULTIBODY_COLD_CYCLES) + " at "
-                   + " and ".join(f"{a:g}" for a in QUICK_MULTIBODY_COLD_AMBIENTS_C)
-                   + " degC only: its findings are "
-                   "judged on those. `mjroll paper` runs the whole grid."), ""]
+                   + f" degC{mb}. `mjroll paper` runs the whole grid."), ""]
     if meta.get("absent_models"):
         lines += [(f"Not run: {', '.join(meta['absent_models'])} (not registered in "
                   "`mjroll.run.MODELS` in this installation)."), ""]

@@ -183,8 +183,10 @@ PARAMETERS: dict[str, Parameter] = {p.name: p for p in (
               "relation, Rubber Chem. Technol. 31:896, 1958), giving 0.049 to 0.016 deg/kN "
               "on the K&C rig (0.032 at 0.25 MN/m; docs/sensitivity.md), inside the "
               "0.01-0.05 deg/kN measured on production rear axles (Olschewski & Fang, World "
-              "Electric Vehicle Journal 15(7):310, 2024)", kind="vehicle",
-              limits=(1e5, 1e9), models=("multibody", "kcmap"),
+              "Electric Vehicle Journal 15(7):310, 2024); on a 25 kN/m grid (16 values over the "
+              "range; Morris's four levels fall on it): each value is a suspension whose K&C "
+              "maps the K&C-map vehicle derives once, about 10 s", kind="vehicle",
+              limits=(1e5, 1e9), models=("multibody", "kcmap"), quantum=25e3,
               label="rear compliance steer"),
     Parameter("iri_m_per_km", 1.0, 2.7, "m/km",
               "the route's ISO 8608 surface scaled to this IRI: from a new pavement's "
