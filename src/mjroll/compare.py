@@ -293,7 +293,11 @@ def comparison_figure(result: dict):
                 axes[7].plot(t, s[name] - s[f"toe_{c}_multibody_deg"],
                              label=f"{MODEL_LABELS[key]}, {c}", **dict(styles[key], ls=ls))
     axes[7].set_ylabel("toe minus\nmultibody [deg]")
-    axes[7].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    if axes[7].get_legend_handles_labels()[0]:
+        axes[7].legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7)
+    else:   # the half-cars hold the static toe: nothing to draw
+        axes[7].set_title("toe minus multibody: only the K&C-map vehicle has a dynamic toe "
+                          "(not run, --ladder)", fontsize=9)
     for ax in axes[4:]:
         ax.axhline(0.0, color="0.5", lw=0.5)
     for ax in axes:
