@@ -25,8 +25,12 @@ the left):
   path (dampers, bushings, rack) over the travel speed squared, ``-a . f_damper(a)`` with
   ``a = dq/dz`` the linkage's velocity per unit travel.
 
-Per axle at ride height (the rig's force tests at the design state, a central difference of
-+-``COMPLIANCE_STEPS``): the compliance matrix ``dX = C L``. ``L`` is the load each wheel's
+Per axle (the rig's force tests at the design state and with all pads raised by each of
+``COMPLIANCE_TRAVEL_M``, a central difference of +-``COMPLIANCE_STEPS``): the compliance
+matrix ``dX = C(z) L``, ``compliance`` the design state's, ``compliance_by_travel`` the
+table the kernels interpolate in each axle's mean travel. The carriers' wind-up under the
+brake's reaction (a moment about the spin axis, ``WINDUP_MY_NM`` on every wheel) beyond the
+linear compliance: ``windup_remainder``, interpolated in the axle's mean moment. ``L`` is the load each wheel's
 carrier takes, in the body frame: the force at the wheel centre (x, y), the moments about
 the centre's x and z axes (what the bearing passes on of the tyre's moments) and the moment
 about the spin axis (y: the brake's reaction; a drive torque goes to the body); ``X`` holds
@@ -71,6 +75,23 @@ TRAVEL_M = tuple(np.round(np.linspace(-0.09, 0.09, 13), 6))
 RACK_M = (-0.03, -0.015, 0.0, 0.015, 0.03)
 #: the force tests of the compliance: force at the wheel centre [N], moments [N m]
 COMPLIANCE_STEPS = {"fx": 1000.0, "fy": 1000.0, "mx": 200.0, "my": 300.0, "mz": 100.0}
+#: the pad travels (both axles in bounce) at which the compliance is measured [m]: the
+#: linkage's lever arms and the bushings' directions move with the travel (the front brake
+#: steer falls 3 % over 8 mm of bump, the rear's wind-up toe 8 % over 30 mm), so the kernels
+#: interpolate the matrices linearly in each axle's mean travel (clamped at the ends; at
+#: +-15 mm the interpolation is within 0.3 % of the rig's matrix)
+COMPLIANCE_TRAVEL_M = (-0.03, 0.0, 0.03)
+#: the corrections of the pad's point of action in the compliance and wind-up tests (see
+#: :func:`_solve_on_tyre_points`); one leaves a tenth of the correction (of the rear
+#: wind-up's 10 %: 1 %)
+PAD_POINT_ITERATIONS = 1
+#: the wind-up tests: every wheel braked, a longitudinal force at its contact point, given
+#: as the moment about the spin axis it puts on the carrier [N m] (the brake's reaction,
+#: ``-h F_x``). The carrier's response is far from linear at the rear (its toe against the
+#: moment is nearly a parabola: 0.024 rad of wind-up at 324 N m, braking at 2.8 m/s^2), so
+#: the kernels add what the linear compliance leaves out, from this table (linear between
+#: its points; beyond its ends the last point's remainder)
+WINDUP_MY_NM = tuple(float(v) for v in np.linspace(-1600.0, 1600.0, 33))
 LOADS = ("fx", "fy", "mx", "my", "mz")
 #: the roll test of the anti-roll bars [rad]
 ROLL_STEP_RAD = math.radians(0.5)
@@ -102,6 +123,10 @@ class KcMaps:
     rack_m: np.ndarray              # (nr,) uniform
     curves: np.ndarray              # (4, nr, nz, NQ)
     compliance: np.ndarray          # (2, 12, 10) per axle: (L X, R X) x (L L, R L)
+    compliance_travel_m: np.ndarray    # (ncz,) uniform: the pad travels of the matrices
+    compliance_by_travel: np.ndarray   # (ncz, 2, 12, 10) the matrices at those travels
+    windup_my_Nm: np.ndarray        # (nm,) uniform: the wind-up tests' moments
+    windup_remainder: np.ndarray    # (nm, 2, 12) their deflections less the linear ones
     anti_roll_Npm: np.ndarray       # (2,) front, rear: k_b
     design_wc_m: np.ndarray         # (4, 3) the wheel centres at design, body frame
     contact_offset_m: np.ndarray    # (4, 3) the rig's contact point from the wheel centre
@@ -162,7 +187,11 @@ class KcMaps:
                 "rows": [f"{w}.{d}" for w in (left, right) for d in DEFLECTIONS],
                 "columns": [f"{w}.{ld}" for w in (left, right) for ld in
                             ("fx_N", "fy_N", "mx_Nm", "my_Nm", "mz_Nm")],
-                "matrix": self.compliance[a].tolist()}
+                "matrix": self.compliance[a].tolist(),
+                "travel_mm": (1e3 * self.compliance_travel_m).tolist(),
+                "matrix_by_travel": self.compliance_by_travel[:, a].tolist(),
+                "windup_my_Nm": self.windup_my_Nm.tolist(),
+                "windup_remainder": self.windup_remainder[:, a].tolist()}
         return {
             "format": FORMAT, "suspension": self.suspension, "overrides": self.overrides,
             "key": self.key,
@@ -340,6 +369,41 @@ def design_rig(suspension: str = "compliant", overrides: dict | None = None, ali
     return rig
 
 
+def _tyre_point(rig, corner: str) -> np.ndarray:
+    """Where the tyre element puts the vertical force of ``corner`` at the rig's state: the
+    point of the wheel plane below the centre at the pad's height (``C + h d``, ``d`` the
+    wheel plane's downward direction across the spin axis,
+    :func:`mjroll.multibody.tyre_element.wheel_geometry`), world frame."""
+    R = rig.data.xmat[rig.info.wheel_body[corner]].reshape(3, 3)
+    s = R[:, 1]
+    x = np.cross(s, (0.0, 0.0, 1.0))
+    x /= np.linalg.norm(x)
+    d = np.cross(s, x)
+    c = rig.wheel_centre(corner)
+    return c + (c[2] - rig.contact_point(corner)[2]) / -d[2] * d
+
+
+def _solve_on_tyre_points(rig, loads: dict, pad_dz_m: dict | None = None) -> None:
+    """The rig's equilibrium under ``loads`` with the pads' forces acting where a tyre's
+    would. The rig's pad holds a point of the (locked) wheel, which turns with the
+    carrier's wind-up under a moment about the spin axis (0.025 rad at the rear for the
+    brake's reaction at 2.8 m/s^2); the car's tyre keeps its contact below the wheel
+    centre. The pad's force at the turned point adds ``h phi_y F_z`` to the wind-up (a
+    tenth of the rear's, a fiftieth of the front's), which the car has not: each corner
+    takes the moment ``(P_tyre - P_pad) x F_pad`` too, the pads' forces of the last solve
+    (:data:`PAD_POINT_ITERATIONS` corrections)."""
+    rig.solve(loads=loads, pad_dz_m=pad_dz_m)
+    for _ in range(PAD_POINT_ITERATIONS):
+        corrected = {}
+        for i, c in enumerate(hp.CORNERS):
+            ld = dict(loads.get(c, {}))
+            dm = np.cross(_tyre_point(rig, c) - rig.contact_point(c),
+                          (0.0, 0.0, float(rig.f_pad[i])))
+            ld["moment"] = tuple(np.asarray(ld.get("moment", (0.0, 0.0, 0.0)), float) + dm)
+            corrected[c] = ld
+        rig.solve(loads=corrected, pad_dz_m=pad_dz_m)
+
+
 def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
                 progress=None, alignment=None) -> KcMaps:
     """Measure the maps on the rig (module docstring); a few hundred static solves, 5-15 s.
@@ -352,7 +416,8 @@ def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
     rig = design_rig(suspension, overrides, al)
     probe = _Probe(rig)
     m = rig.model
-    n_solves = len(RACK_M) * len(TRAVEL_M) + 2 * 2 * len(LOADS) + 2
+    n_solves = (len(RACK_M) * len(TRAVEL_M) + (2 * 2 * len(LOADS) * len(COMPLIANCE_TRAVEL_M)
+                + len(WINDUP_MY_NM)) * (1 + PAD_POINT_ITERATIONS) + 1)
     done = [0]
 
     def tick(k=1):
@@ -423,28 +488,59 @@ def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
             curves[i, k, :, 5] = CubicSpline(z, spring)(z_grid)
             curves[i, k, :, 6] = CubicSpline(z, damp)(z_grid)
     contact_offset = np.array([design[c]["cp"] - design[c]["wc"] for c in hp.CORNERS])
-    # -- compliance: each load on each wheel (front and rear wheel of a side together) ------
-    comp = np.zeros((2, 12, 10))
-    rig.reset()
-    for side_i, (fc, rc) in enumerate((("FL", "RL"), ("FR", "RR"))):
-        for li, load in enumerate(LOADS):
-            step = COMPLIANCE_STEPS[load]
-            res = []
-            for sgn in (1.0, -1.0):
-                v = np.zeros(3)
-                v["xyz".index(load[1])] = sgn * step
-                ld = ({"force": tuple(v), "at": "centre"} if load[0] == "f"
-                      else {"moment": tuple(v)})
-                rig.reset()
-                rig.solve(loads={fc: ld, rc: ld})
-                res.append(probe.state())
-                tick()
+    # -- compliance: each load on each wheel (front and rear wheel of a side together), at
+    # each travel of COMPLIANCE_TRAVEL_M (all pads raised by it)
+    comp_z = np.zeros((len(COMPLIANCE_TRAVEL_M), 2, 12, 10))
+    for zi, zc in enumerate(COMPLIANCE_TRAVEL_M):
+        pads = {c: zc for c in hp.CORNERS}
+        for side_i, (fc, rc) in enumerate((("FL", "RL"), ("FR", "RR"))):
+            for li, load in enumerate(LOADS):
+                step = COMPLIANCE_STEPS[load]
+                res = []
+                for sgn in (1.0, -1.0):
+                    v = np.zeros(3)
+                    v["xyz".index(load[1])] = sgn * step
+                    ld = ({"force": tuple(v), "at": "centre"} if load[0] == "f"
+                          else {"moment": tuple(v)})
+                    rig.reset()
+                    if zc != 0.0:
+                        rig.solve(pad_dz_m=pads)
+                    _solve_on_tyre_points(rig, {fc: ld, rc: ld}, pads)
+                    res.append(probe.state())
+                    tick(1 + PAD_POINT_ITERATIONS)
+                for a, axle in enumerate((hp.FRONT_CORNERS, hp.REAR_CORNERS)):
+                    for wi, w in enumerate(axle):
+                        dphi_ = (res[0][w]["phi"] - res[1][w]["phi"]) / (2.0 * step)
+                        dwc = (res[0][w]["wc"] - res[1][w]["wc"]) / (2.0 * step)
+                        comp_z[zi, a, 6 * wi:6 * wi + 3, 5 * side_i + li] = dphi_
+                        comp_z[zi, a, 6 * wi + 3:6 * wi + 6, 5 * side_i + li] = dwc
+    comp = comp_z[COMPLIANCE_TRAVEL_M.index(0.0)].copy()
+    # -- the wind-up: every wheel braked, the force at its contact point that puts the moment
+    # my about the spin axis on the carrier, outwards from the design state; less what the
+    # linear compliance gives of that load (force at the centre and its moment)
+    windup = np.zeros((len(WINDUP_MY_NM), 2, 12))
+    jm = WINDUP_MY_NM.index(0.0)
+    rel = {c: design[c]["cp"] - design[c]["wc"] for c in hp.CORNERS}
+    for order in (range(jm + 1, len(WINDUP_MY_NM)), range(jm - 1, -1, -1)):
+        rig.reset()
+        for j in order:
+            my = WINDUP_MY_NM[j]
+            brake = {}
+            for c in hp.CORNERS:
+                f = np.array([my / rel[c][2], 0.0, 0.0])
+                brake[c] = {"force": tuple(f), "at": "centre",
+                            "moment": tuple(np.cross(rel[c], f))}
+            _solve_on_tyre_points(rig, brake)
+            st = probe.state()
+            tick(1 + PAD_POINT_ITERATIONS)
             for a, axle in enumerate((hp.FRONT_CORNERS, hp.REAR_CORNERS)):
+                lin = comp[a] @ np.concatenate([
+                    np.r_[brake[w]["force"][:2], brake[w]["moment"]] for w in axle])
                 for wi, w in enumerate(axle):
-                    dphi_ = (res[0][w]["phi"] - res[1][w]["phi"]) / (2.0 * step)
-                    dwc = (res[0][w]["wc"] - res[1][w]["wc"]) / (2.0 * step)
-                    comp[a, 6 * wi:6 * wi + 3, 5 * side_i + li] = dphi_
-                    comp[a, 6 * wi + 3:6 * wi + 6, 5 * side_i + li] = dwc
+                    windup[j, a, 6 * wi:6 * wi + 3] = (st[w]["phi"] - design[w]["phi"]
+                                                       - lin[6 * wi:6 * wi + 3])
+                    windup[j, a, 6 * wi + 3:6 * wi + 6] = (st[w]["wc"] - design[w]["wc"]
+                                                           - lin[6 * wi + 3:6 * wi + 6])
     rig.reset()
     # -- anti-roll bars: the rig's roll test against the bounce maps in roll ----------------
     k_bar = np.zeros(2)
@@ -483,6 +579,8 @@ def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
         suspension=suspension, overrides=overrides, key=cache_key(suspension, overrides, al),
         alignment_rad=_alignment_dict(al),
         travel_m=z_grid, rack_m=np.array(RACK_M), curves=curves, compliance=comp,
+        compliance_travel_m=np.array(COMPLIANCE_TRAVEL_M), compliance_by_travel=comp_z,
+        windup_my_Nm=np.array(WINDUP_MY_NM), windup_remainder=windup,
         anti_roll_Npm=k_bar, design_wc_m=wc0, contact_offset_m=contact_offset,
         hub_mass_kg=np.array([hub_mass[c] for c in hp.CORNERS]),
         wheel_mass_kg=np.array([wheel_mass[c] for c in hp.CORNERS]),
@@ -651,12 +749,16 @@ def cache_key(suspension: str, overrides: dict | None, alignment=None) -> str:
 
     doc = {"suspension": suspension, "overrides": overrides or {}, "code": _code_digest(),
            "alignment": _alignment_dict(alignment or Alignment()),
-           "grid": [TRAVEL_M, RACK_M, COMPLIANCE_STEPS, ROLL_STEP_RAD], "format": FORMAT}
+           "grid": [TRAVEL_M, RACK_M, COMPLIANCE_STEPS, COMPLIANCE_TRAVEL_M, WINDUP_MY_NM,
+                    PAD_POINT_ITERATIONS, ROLL_STEP_RAD],
+           "format": FORMAT}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, default=float).encode()
                           ).hexdigest()[:24]
 
 
-_ARRAYS = ("travel_m", "rack_m", "curves", "compliance", "anti_roll_Npm", "design_wc_m",
+_ARRAYS = ("travel_m", "rack_m", "curves", "compliance", "compliance_travel_m",
+           "compliance_by_travel", "windup_my_Nm", "windup_remainder", "anti_roll_Npm",
+           "design_wc_m",
            "contact_offset_m", "hub_mass_kg", "wheel_mass_kg", "wheel_inertia_kgm2",
            "chassis_com_m", "chassis_inertia_kgm2")
 
