@@ -11,7 +11,9 @@ interpreted):
    law every steering period (:func:`mjroll.driver.steering_law`: the rack ``r``);
 2. per wheel, from the maps (:mod:`mjroll.kcmap.maps`; cubic in the travel, linear in the
    rack): the wheel centre ``C(z, r) + dC``, the carrier's rotation ``phi(z, r) + dphi``
-   (``dC``, ``dphi`` the compliance under the last step's carrier loads), the spin axis
+   (``dC``, ``dphi`` the compliance under the last step's carrier loads: the rig's
+   matrices interpolated in the axle's mean travel, and the braked carrier's wind-up beyond
+   them from its table, in the axle's mean moment about the spin axis), the spin axis
    ``a = exp([phi]x) R_shim e_y``, the Jacobians ``dC/dz`` and ``omega = J_l(phi) dphi/dz``,
    the suspension's force ``Q_s(z, r)`` with the anti-roll bar and the wheel damping
    ``c(z, r)``; the tyre element's frames (the wheel centre, spin axis, velocities:
@@ -84,7 +86,7 @@ class KcArrays(NamedTuple):
     line0: IVec        # (4,) -1: the corner's maps follow the rack; else its one line
     wc0: FMat          # (4, 3) design wheel centres
     shim: FMat         # (4, 9) static toe and camber: the wheel's rotation, row-major
-    comp: FMat         # (24, 10) compliance per axle (12 rows each)
+    comp: FMat         # (ncz 24, 10) compliance per travel and axle (12 rows each)
     kbar: FVec         # (2,) anti-roll bars, N/m of left-right travel difference
     # the masses
     m_c: float
@@ -145,6 +147,16 @@ class KcArrays(NamedTuple):
     rec_row: IVec      # (1,)
     mval: FMat         # (4, NQ) this step's map values per corner
     mder: FMat         # (4, NQ) and their derivatives along the travel
+    # the compliance's travel grid: an axle's mean travel cz0 + k / ihcz
+    cz0: float
+    ihcz: float
+    ncz: int
+    # the wind-up beyond the linear compliance: per axle's mean moment about the spin axis
+    # wm0 + k / ihwm, the rows of both wheels
+    wm0: float
+    ihwm: float
+    nwm: int
+    wrem: FMat         # (nwm 2, 12)
 
 
 def kc_from_binding(b):
@@ -167,7 +179,9 @@ def kc_from_binding(b):
         dof_solimp=_c.f64m(b, 54), jnt_solref=_c.f64m(b, 55), jnt_solimp=_c.f64m(b, 56),
         invweight=_c.f64v(b, 57), steer_on=_c.i64v(b, 58), steer_every=_c.i64s(b, 59),
         sw_gain=_c.f64s(b, 60), hand_work=_c.f64v(b, 61), rec=_c.f64m(b, 62),
-        rec_row=_c.i64v(b, 63), mval=_c.f64m(b, 64), mder=_c.f64m(b, 65))
+        rec_row=_c.i64v(b, 63), mval=_c.f64m(b, 64), mder=_c.f64m(b, 65),
+        cz0=_c.f64s(b, 66), ihcz=_c.f64s(b, 67), ncz=_c.i64s(b, 68), wm0=_c.f64s(b, 69),
+        ihwm=_c.f64s(b, 70), nwm=_c.i64s(b, 71), wrem=_c.f64m(b, 72))
 
 
 if not _c.INTERPRETED:
@@ -377,12 +391,43 @@ def wheel_frames(K, L):
     V1 = R[1] * vw0 + R[4] * vw1 + R[7] * vw2
     V2 = R[2] * vw0 + R[5] * vw1 + R[8] * vw2
     rack = K.rack[0]
-    # the compliance's deflections from the last step's loads (per axle, both wheels)
+    # the compliance's deflections from the last step's loads (per axle, both wheels), the
+    # matrix interpolated in the axle's mean travel, the wind-up's remainder added
     for a in range(2):
+        zm = 0.5 * (L.qpos[K.zq[2 * a]] + L.qpos[K.zq[2 * a + 1]])
+        u = (zm - K.cz0) * K.ihcz
+        kz = int(math.floor(u))
+        if kz < 0:
+            kz = 0
+        elif kz > K.ncz - 2:
+            kz = K.ncz - 2
+        wz = u - kz
+        if wz < 0.0:
+            wz = 0.0
+        elif wz > 1.0:
+            wz = 1.0
+        b0 = 24 * kz + 12 * a
+        b1 = b0 + 24
+        # the wind-up's remainder at the axle's mean moment about the spin axis
+        u = (0.5 * (K.load[2 * a, 3] + K.load[2 * a + 1, 3]) - K.wm0) * K.ihwm
+        km = int(math.floor(u))
+        if km < 0:
+            km = 0
+        elif km > K.nwm - 2:
+            km = K.nwm - 2
+        wm = u - km
+        if wm < 0.0:
+            wm = 0.0
+        elif wm > 1.0:
+            wm = 1.0
+        m0 = 2 * km + a
+        m1 = m0 + 2
         for row in range(12):
-            s = 0.0
+            s = K.wrem[m0, row] + wm * (K.wrem[m1, row] - K.wrem[m0, row])
             for col in range(10):
-                s += K.comp[12 * a + row, col] * K.load[2 * a + col // 5, col % 5]
+                cc = K.comp[b0 + row, col] + wz * (K.comp[b1 + row, col]
+                                                   - K.comp[b0 + row, col])
+                s += cc * K.load[2 * a + col // 5, col % 5]
             K.defl[2 * a + row // 6, row % 6] = s
     for i in range(4):
         z = L.qpos[K.zq[i]]

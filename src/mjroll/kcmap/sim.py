@@ -139,12 +139,15 @@ class KcStepper(Stepper):
             every = 1
         self.steer_rate_hz = plant.steer_rate_hz if steer_on else 0.0
         zq = [int(model.jnt_qposadr[jid[("travel", c)]]) for c in hp.CORNERS]
+        cz = maps.compliance_travel_m
+        wm = maps.windup_my_Nm
         self.K = K = kk.KcArrays(
             z0=float(z[0]), hz=hz, ihz=1.0 / hz, nz=len(z), r0=float(r[0]), hr=hr,
             ihr=1.0 / hr, nr=len(r), coef=plant.coef, ucum=plant.ucum,
             line0=iv([-1 if hp.axle_of(c) == "front" else k0 for c in hp.CORNERS]),
             wc0=np.array([model.body_pos[b] for b in hub], dtype=float),
-            shim=shim, comp=np.ascontiguousarray(maps.compliance.reshape(24, 10)),
+            shim=shim, comp=np.ascontiguousarray(
+                maps.compliance_by_travel.reshape(24 * len(cz), 10)),
             kbar=np.array(maps.anti_roll_Npm, dtype=float), m_c=float(model.body_mass[ch]),
             com_c=np.array(model.body_ipos[ch], dtype=float), I_c=I_c.reshape(-1).copy(),
             m_u=np.array([model.body_mass[h] + model.body_mass[w] for h, w in zip(hub, wheel)]),
@@ -168,7 +171,10 @@ class KcStepper(Stepper):
             steer_every=int(every),
             sw_gain=1.0 / (plant.steering_ratio * steering_gain_rad_per_m()),
             hand_work=np.zeros(1), rec=np.zeros((max(1, rows), len(kk.REC_COLUMNS))),
-            rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)))
+            rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)),
+            cz0=float(cz[0]), ihcz=1.0 / float(cz[1] - cz[0]), ncz=len(cz),
+            wm0=float(wm[0]), ihwm=1.0 / float(wm[1] - wm[0]), nwm=len(wm),
+            wrem=np.ascontiguousarray(maps.windup_remainder.reshape(2 * len(wm), 12)))
         self.S = S
         self.steer = steer_on
         self.controller = plant.controller
