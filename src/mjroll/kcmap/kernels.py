@@ -17,7 +17,10 @@ interpreted):
    ``a = exp([phi]x) R_shim e_y``, the Jacobians ``dC/dz`` and ``omega = J_l(phi) dphi/dz``,
    the suspension's force ``Q_s(z, r)`` with the anti-roll bar and the wheel damping
    ``c(z, r)``; the tyre element's frames (the wheel centre, spin axis, velocities:
-   ``v_C = R (V + w x C + dC/dz zdot)``, ``omega_w = R (w + omega zdot) + thetadot a``);
+   ``v_C = R (V + w x C + dC/dz zdot + dC')``, ``omega_w = R (w + omega zdot + omega')
+   + thetadot a``, ``dC'`` and ``omega'`` the compliance's motion as the tyres see it:
+   its deflection passed on at the share ``cfa`` a step, the implicit step of the tyre's
+   contact spring in series with the compliance);
 3. the multibody loop's kernels (:mod:`mjroll.multibody.stepper`): the driver, the tyre
    elements on those frames, drag, the energy sums, a row;
 4. the dynamics: the generalised forces of the tyres' wrenches through the maps'
@@ -157,6 +160,13 @@ class KcArrays(NamedTuple):
     ihwm: float
     nwm: int
     wrem: FMat         # (nwm 2, 12)
+    # the compliance's motion as the tyres see it: each step a share cfa of the deflection
+    # not yet passed on (the implicit step of the tyre's contact spring in series with the
+    # suspension's compliance at the contact point), dfc the deflection passed on, dvr its
+    # rate this step
+    cfa: FVec          # (4,)
+    dfc: FMat          # (4, 6) dphi (3), dC (3)
+    dvr: FMat          # (4, 6)
 
 
 def kc_from_binding(b):
@@ -181,7 +191,8 @@ def kc_from_binding(b):
         sw_gain=_c.f64s(b, 60), hand_work=_c.f64v(b, 61), rec=_c.f64m(b, 62),
         rec_row=_c.i64v(b, 63), mval=_c.f64m(b, 64), mder=_c.f64m(b, 65),
         cz0=_c.f64s(b, 66), ihcz=_c.f64s(b, 67), ncz=_c.i64s(b, 68), wm0=_c.f64s(b, 69),
-        ihwm=_c.f64s(b, 70), nwm=_c.i64s(b, 71), wrem=_c.f64m(b, 72))
+        ihwm=_c.f64s(b, 70), nwm=_c.i64s(b, 71), wrem=_c.f64m(b, 72), cfa=_c.f64v(b, 73),
+        dfc=_c.f64m(b, 74), dvr=_c.f64m(b, 75))
 
 
 if not _c.INTERPRETED:
@@ -372,7 +383,7 @@ def body_pose(K, L):
 
 
 @kernel(inline=True)
-def wheel_frames(K, L):
+def wheel_frames(K, L, dt):
     """Step 2 of the module docstring for every wheel: maps, compliance, the element's
     frames, the springs' and dampers' rates."""
     R = K.Rb
@@ -429,6 +440,17 @@ def wheel_frames(K, L):
                                                    - K.comp[b0 + row, col])
                 s += cc * K.load[2 * a + col // 5, col % 5]
             K.defl[2 * a + row // 6, row % 6] = s
+    # the deflection's motion the tyres see: the multibody car's contact patch moves with
+    # its bushings' deflection, so that a held wheel's tyre spring acts in series with the
+    # suspension's compliance (a locked-in force after a stop relaxes into both)
+    for i in range(4):
+        for k in range(6):
+            dd = 0.0
+            if dt > 0.0:
+                dd = K.cfa[i] * (K.defl[i, k] - K.dfc[i, k])
+                K.dfc[i, k] += dd
+                dd = dd / dt
+            K.dvr[i, k] = dd
     for i in range(4):
         z = L.qpos[K.zq[i]]
         if z < K.zrange[0]:
@@ -476,6 +498,7 @@ def wheel_frames(K, L):
         K.om[i, 0] = o0
         K.om[i, 1] = o1
         K.om[i, 2] = o2
+        k0, k1, k2 = left_jacobian_times(p0, p1, p2, K.dvr[i, 0], K.dvr[i, 1], K.dvr[i, 2])
         c0 = K.wc0[i, 0] + dx + K.defl[i, 3]
         c1 = K.wc0[i, 1] + dy + K.defl[i, 4]
         c2 = K.wc0[i, 2] + z + K.defl[i, 5]
@@ -487,13 +510,13 @@ def wheel_frames(K, L):
         K.dC[i, 2] = 1.0
         # velocities, body frame: the centre V + w x C + dC/dz zdot; the wheel's angular
         # velocity w + omega zdot + thetadot a
-        u0 = V0 + w1 * c2 - w2 * c1 + ddx * zdot
-        u1 = V1 + w2 * c0 - w0 * c2 + ddy * zdot
-        u2 = V2 + w0 * c1 - w1 * c0 + zdot
+        u0 = V0 + w1 * c2 - w2 * c1 + ddx * zdot + K.dvr[i, 3]
+        u1 = V1 + w2 * c0 - w0 * c2 + ddy * zdot + K.dvr[i, 4]
+        u2 = V2 + w0 * c1 - w1 * c0 + zdot + K.dvr[i, 5]
         td = L.qvel[K.td[i]]
-        e0 = w0 + o0 * zdot + td * a0
-        e1 = w1 + o1 * zdot + td * a1
-        e2 = w2 + o2 * zdot + td * a2
+        e0 = w0 + o0 * zdot + td * a0 + k0
+        e1 = w1 + o1 * zdot + td * a1 + k1
+        e2 = w2 + o2 * zdot + td * a2 + k2
         # to the world: the element's frames (cvel about the body's origin)
         b = K.wb[i]
         j = K.tj[i]
@@ -1034,7 +1057,7 @@ def kc_pre(A, L, D, K, S, dt):
     angle = S.angle[0]
     if K.steer_on[0] != 0 and dt > 0.0 and L.step[0] % K.steer_every == 0:
         steer(K, S, L, A)
-    wheel_frames(K, L)
+    wheel_frames(K, L, dt)
     if L.record_next[0] != 0:
         record(K, L, angle)
     loop_pre(A, L, D, dt)

@@ -174,7 +174,9 @@ class KcStepper(Stepper):
             rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)),
             cz0=float(cz[0]), ihcz=1.0 / float(cz[1] - cz[0]), ncz=len(cz),
             wm0=float(wm[0]), ihwm=1.0 / float(wm[1] - wm[0]), nwm=len(wm),
-            wrem=np.ascontiguousarray(maps.windup_remainder.reshape(2 * len(wm), 12)))
+            wrem=np.ascontiguousarray(maps.windup_remainder.reshape(2 * len(wm), 12)),
+            cfa=contact_share(maps, tyres.params, dt), dfc=np.zeros((4, 6)),
+            dvr=np.zeros((4, 6)))
         self.S = S
         self.steer = steer_on
         self.controller = plant.controller
@@ -278,6 +280,42 @@ class KcStepper(Stepper):
                 f"({lo * 1e3:.0f} to {hi * 1e3:.0f} mm, the K&C rig's sweep and a margin of "
                 f"{TRAVEL_MARGIN_M * 1e3:.0f} mm)", time_s=t)
         return out
+
+
+def contact_share(maps, params, dt_s: float) -> np.ndarray:
+    """Per wheel the share of the compliance's not yet passed on deflection that a step
+    passes on to the tyre (:class:`mjroll.kcmap.kernels.KcArrays` ``cfa``): the implicit
+    step of the tyre's contact spring, rate ``k`` and low-speed damper ``c``, in series
+    with the suspension's compliance at the contact point ``C_p`` (a force at the design
+    contact point, the wheel held), ``1 / (1 + C_p (k + c / dt))`` of the stiffer of the
+    longitudinal (``k = C_kappa F_z / sigma_x``) and lateral (``C_alpha F_z / sigma_y``)
+    directions at the design loads: with it a held wheel's tyre and the compliance
+    settle in one step, and a rolling one (the low-speed damper off) in a few, without
+    the overshoot an explicit step has where ``C_p k`` exceeds 1 (the rear's is about 4).
+
+    ``params``: :class:`mjroll.multibody.tyre_element.TyreElementParams`; ``dt_s`` the
+    step, s."""
+    out = np.zeros(4)
+    for i, c in enumerate(hp.CORNERS):
+        a, wi = (0 if hp.axle_of(c) == "front" else 1), i % 2
+        r = maps.contact_offset_m[i]
+        fz = float(maps.rig["design_pad_force_N"][c])
+        worst = 0.0
+        for e, k, damp in (
+                (0, params.slip_stiffness_per_N * fz / params.relaxation_long_m,
+                 params.low_speed_damping_long_Nspm),
+                (1, params.cornering_stiffness_per_N * fz / params.relaxation_lat_m,
+                 params.low_speed_damping_lat_Nspm)):
+            f = np.zeros(3)
+            f[e] = 1.0
+            load = np.zeros(10)
+            load[5 * wi:5 * wi + 2] = f[:2]
+            load[5 * wi + 2:5 * wi + 5] = np.cross(r, f)
+            dX = maps.compliance[a] @ load
+            cp = dX[6 * wi + 3:6 * wi + 6] + np.cross(dX[6 * wi:6 * wi + 3], r)
+            worst = max(worst, max(0.0, float(cp[e])) * (k + damp / dt_s))
+        out[i] = 1.0 / (1.0 + worst)
+    return out
 
 
 def _mb_alignment(alignment):
