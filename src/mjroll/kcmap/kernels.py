@@ -35,7 +35,8 @@ interpreted):
    and regularisers from the model's ``solref``/``solimp``; projected Gauss-Seidel on their
    4 x 4 Delassus matrix); MuJoCo's Euler step, ``qvel += dt qacc``, positions at the new
    velocity (the quaternion as ``mju_quatIntegrate``);
-5. the carrier loads for the next step's compliance.
+5. the carrier loads for the next step's compliance (the tyre's, and the travel's mass's
+   weight and inertia across the body's z axis).
 """
 
 from __future__ import annotations
@@ -950,7 +951,7 @@ def dynamics(K, L, A, dt):
     for i in range(4):
         L.qpos[K.zq[i]] += dt * L.qvel[K.zd[i]]
         L.qpos[K.tq[i]] += dt * L.qvel[K.td[i]]
-    carrier_loads(K, A)
+    carrier_loads(K, A, L)
 
 
 @kernel(inline=True)
@@ -1014,13 +1015,25 @@ def schur_solve(M, b, X, row):
 
 
 @kernel(inline=True)
-def carrier_loads(K, A):
+def carrier_loads(K, A, L):
     """The loads each carrier took this step (body frame): the tyre's horizontal force at
-    the wheel centre, the moments the bearing passes on (of that force about the centre and
-    the aligning moment, across the spin axis) and the brake's reaction about the spin
-    axis."""
+    the wheel centre with what the travel's mass adds there (its weight's share across the
+    body's z axis and its inertia, ``m_u (g - a_C)``: the links that carry the wheel
+    accelerate it with the body, the rig's tests have neither), the moments the bearing
+    passes on (of the tyre's force about the centre and the aligning moment, across the
+    spin axis) and the brake's reaction about the spin axis."""
     R = K.Rb
     pd = A.pend
+    # the body's acceleration (its origin's, body frame) and angular velocity and
+    # acceleration, for the wheel centres' accelerations; gravity in the body frame
+    q = L.qacc
+    ao0 = R[0] * q[0] + R[3] * q[1] + R[6] * q[2]
+    ao1 = R[1] * q[0] + R[4] * q[1] + R[7] * q[2]
+    w0 = L.qvel[3]
+    w1 = L.qvel[4]
+    w2 = L.qvel[5]
+    gb0 = R[0] * K.g_w[0] + R[3] * K.g_w[1] + R[6] * K.g_w[2]
+    gb1 = R[1] * K.g_w[0] + R[4] * K.g_w[1] + R[7] * K.g_w[2]
     for i in range(4):
         fw0 = pd[i, 0] + pd[i, 3] + pd[i, 6]
         fw1 = pd[i, 1] + pd[i, 4] + pd[i, 7]
@@ -1041,8 +1054,17 @@ def carrier_loads(K, A):
         s1 = K.aB[i, 1]
         s2 = K.aB[i, 2]
         ms = m0 * s0 + m1 * s1 + m2 * s2 + K.lam[i]
-        K.load[i, 0] = F0
-        K.load[i, 1] = F1
+        # the wheel centre's acceleration across the body's z axis: a_O + dw x r + w x (w x r)
+        r0 = K.Cl[i, 0]
+        r1 = K.Cl[i, 1]
+        r2 = K.Cl[i, 2]
+        x0 = w1 * r2 - w2 * r1
+        x1 = w2 * r0 - w0 * r2
+        x2 = w0 * r1 - w1 * r0
+        ac0 = ao0 + q[4] * r2 - q[5] * r1 + w1 * x2 - w2 * x1
+        ac1 = ao1 + q[5] * r0 - q[3] * r2 + w2 * x0 - w0 * x2
+        K.load[i, 0] = F0 + K.m_u[i] * (gb0 - ac0)
+        K.load[i, 1] = F1 + K.m_u[i] * (gb1 - ac1)
         K.load[i, 2] = m0 - ms * s0
         K.load[i, 3] = m1 - ms * s1
         K.load[i, 4] = m2 - ms * s2
