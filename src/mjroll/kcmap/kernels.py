@@ -168,6 +168,9 @@ class KcArrays(NamedTuple):
     cfa: FVec          # (4,)
     dfc: FMat          # (4, 6) dphi (3), dC (3)
     dvr: FMat          # (4, 6)
+    dvw: FMat          # (4, 6) that motion in the world: the wheel's angular velocity (3),
+    #                    its centre's velocity (3)
+    cwork: FVec        # (1,) the tyres' work on that motion (the compliance's energy), J
 
 
 def kc_from_binding(b):
@@ -193,7 +196,7 @@ def kc_from_binding(b):
         rec_row=_c.i64v(b, 63), mval=_c.f64m(b, 64), mder=_c.f64m(b, 65),
         cz0=_c.f64s(b, 66), ihcz=_c.f64s(b, 67), ncz=_c.i64s(b, 68), wm0=_c.f64s(b, 69),
         ihwm=_c.f64s(b, 70), nwm=_c.i64s(b, 71), wrem=_c.f64m(b, 72), cfa=_c.f64v(b, 73),
-        dfc=_c.f64m(b, 74), dvr=_c.f64m(b, 75))
+        dfc=_c.f64m(b, 74), dvr=_c.f64m(b, 75), dvw=_c.f64m(b, 76), cwork=_c.f64v(b, 77))
 
 
 if not _c.INTERPRETED:
@@ -500,6 +503,10 @@ def wheel_frames(K, L, dt):
         K.om[i, 1] = o1
         K.om[i, 2] = o2
         k0, k1, k2 = left_jacobian_times(p0, p1, p2, K.dvr[i, 0], K.dvr[i, 1], K.dvr[i, 2])
+        for k in range(3):
+            K.dvw[i, k] = R[3 * k] * k0 + R[3 * k + 1] * k1 + R[3 * k + 2] * k2
+            K.dvw[i, 3 + k] = (R[3 * k] * K.dvr[i, 3] + R[3 * k + 1] * K.dvr[i, 4]
+                               + R[3 * k + 2] * K.dvr[i, 5])
         c0 = K.wc0[i, 0] + dx + K.defl[i, 3]
         c1 = K.wc0[i, 1] + dy + K.defl[i, 4]
         c2 = K.wc0[i, 2] + z + K.defl[i, 5]
@@ -560,9 +567,10 @@ def wheel_frames(K, L, dt):
 
 @kernel
 def potential(K, L):
-    """The energy held by the suspension's springs and bars in this state, J (the part of
-    the potential energy MuJoCo's ``mj_energyPos`` does not see)."""
-    u = 0.0
+    """The energy held by the suspension's springs and bars in this state, and by its
+    compliance (the tyres' work on its motion), J (the part of the potential energy
+    MuJoCo's ``mj_energyPos`` does not see)."""
+    u = K.cwork[0]
     for i in range(4):
         u += spring_potential(K, i, L.qpos[K.zq[i]], K.rack[0])
     for a in range(2):
@@ -1070,6 +1078,36 @@ def carrier_loads(K, A, L):
         K.load[i, 4] = m2 - ms * s2
 
 
+@kernel(inline=True)
+def compliance_work(K, A, L):
+    """Half of a step's work of the tyres' forces and moments (the element's ``pend``) on
+    the compliance's motion (``dvw``), as the element books it (a step's forces times the
+    mean of its start and end velocities): the energy the compliance takes, which the
+    vehicle's dofs do not hold; booked as the springs' (the loop's ``work_spring_J``) and
+    held as their energy (:func:`potential`)."""
+    pd = A.pend
+    for i in range(4):
+        hdt = 0.5 * pd[i, 21]
+        if hdt > 0.0:
+            f0 = pd[i, 0] + pd[i, 3] + pd[i, 6]
+            f1 = pd[i, 1] + pd[i, 4] + pd[i, 7]
+            f2 = pd[i, 2] + pd[i, 5] + pd[i, 8]
+            o0 = K.dvw[i, 0]
+            o1 = K.dvw[i, 1]
+            o2 = K.dvw[i, 2]
+            r0 = pd[i, 9]
+            r1 = pd[i, 10]
+            r2 = pd[i, 11]
+            v0 = K.dvw[i, 3] + o1 * r2 - o2 * r1
+            v1 = K.dvw[i, 4] + o2 * r0 - o0 * r2
+            v2 = K.dvw[i, 5] + o0 * r1 - o1 * r0
+            p = f0 * v0 + f1 * v1 + f2 * v2
+            for k in range(3):
+                p += (pd[i, 12 + k] + pd[i, 15 + k] + pd[i, 18 + k]) * K.dvw[i, k]
+            K.cwork[0] += p * hdt
+            L.work_spring_J[0] -= p * hdt
+
+
 # -------------------------------------------------------------------- the whole step
 @kernel(inline=True)
 def kc_pre(A, L, D, K, S, dt):
@@ -1082,6 +1120,9 @@ def kc_pre(A, L, D, K, S, dt):
     wheel_frames(K, L, dt)
     if L.record_next[0] != 0:
         record(K, L, angle)
+    # the second half of the last step's work on the compliance's motion (the element
+    # settles its own in loop_pre, with these frames)
+    compliance_work(K, A, L)
     loop_pre(A, L, D, dt)
 
 
@@ -1089,6 +1130,7 @@ def kc_pre(A, L, D, K, S, dt):
 def kc_post(A, L, K, dt):
     """After the tyre model: the multibody loop's phase 2, the dynamics and the step."""
     loop_post(A, L, dt)
+    compliance_work(K, A, L)
     if dt > 0.0:
         dynamics(K, L, A, dt)
 

@@ -176,7 +176,7 @@ class KcStepper(Stepper):
             wm0=float(wm[0]), ihwm=1.0 / float(wm[1] - wm[0]), nwm=len(wm),
             wrem=np.ascontiguousarray(maps.windup_remainder.reshape(2 * len(wm), 12)),
             cfa=contact_share(maps, tyres.params, dt), dfc=np.zeros((4, 6)),
-            dvr=np.zeros((4, 6)))
+            dvr=np.zeros((4, 6)), dvw=np.zeros((4, 6)), cwork=np.zeros(1))
         self.S = S
         self.steer = steer_on
         self.controller = plant.controller
