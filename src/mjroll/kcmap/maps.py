@@ -77,9 +77,10 @@ RACK_M = (-0.03, -0.015, 0.0, 0.015, 0.03)
 COMPLIANCE_STEPS = {"fx": 1000.0, "fy": 1000.0, "mx": 200.0, "my": 300.0, "mz": 100.0}
 #: the pad travels (both axles in bounce) at which the compliance is measured [m]: the
 #: linkage's lever arms and the bushings' directions move with the travel (the front brake
-#: steer falls 3 % over 8 mm of bump, the rear's wind-up toe 8 % over 30 mm), so the kernels
-#: interpolate the matrices linearly in each axle's mean travel (clamped at the ends; at
-#: +-15 mm the interpolation is within 0.3 % of the rig's matrix)
+#: steer falls 3 % over 8 mm of bump, its toe per unit moment about the spin axis 16 % from
+#: -30 to +30 mm), so the kernels interpolate the matrices linearly in each axle's mean
+#: travel (clamped at the ends; at +-15 mm the front's toe per unit moment within 0.3 % of
+#: the rig's)
 COMPLIANCE_TRAVEL_M = (-0.03, 0.0, 0.03)
 #: the corrections of the pad's point of action in the compliance and wind-up tests (see
 #: :func:`_solve_on_tyre_points`); one leaves a tenth of the correction (of the rear
@@ -417,7 +418,8 @@ def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
     probe = _Probe(rig)
     m = rig.model
     n_solves = (len(RACK_M) * len(TRAVEL_M) + (2 * 2 * len(LOADS) * len(COMPLIANCE_TRAVEL_M)
-                + len(WINDUP_MY_NM)) * (1 + PAD_POINT_ITERATIONS) + 1)
+                + len(WINDUP_MY_NM)) * (1 + PAD_POINT_ITERATIONS) + len(COMPLIANCE_TRAVEL_M)
+                + 1)
     done = [0]
 
     def tick(k=1):
@@ -493,6 +495,11 @@ def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
     comp_z = np.zeros((len(COMPLIANCE_TRAVEL_M), 2, 12, 10))
     for zi, zc in enumerate(COMPLIANCE_TRAVEL_M):
         pads = {c: zc for c in hp.CORNERS}
+        rig.reset()
+        rig.solve(pad_dz_m=pads)
+        tick()
+        # each test from the unloaded state at this travel
+        start = (rig.data.qpos.copy(), rig.lam.copy(), rig.f_pad.copy())
         for side_i, (fc, rc) in enumerate((("FL", "RL"), ("FR", "RR"))):
             for li, load in enumerate(LOADS):
                 step = COMPLIANCE_STEPS[load]
@@ -502,9 +509,8 @@ def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
                     v["xyz".index(load[1])] = sgn * step
                     ld = ({"force": tuple(v), "at": "centre"} if load[0] == "f"
                           else {"moment": tuple(v)})
-                    rig.reset()
-                    if zc != 0.0:
-                        rig.solve(pad_dz_m=pads)
+                    rig.data.qpos[:] = start[0]
+                    rig.lam, rig.f_pad = start[1].copy(), start[2].copy()
                     _solve_on_tyre_points(rig, {fc: ld, rc: ld}, pads)
                     res.append(probe.state())
                     tick(1 + PAD_POINT_ITERATIONS)
