@@ -36,7 +36,7 @@ def register(sub) -> None:
                    "effect (what --model kcmap drives: per corner wheel-centre position, "
                    "carrier rotation, toe, camber, spring force and damping against travel "
                    "and rack; compliance matrices; anti-roll bars; masses) as JSON "
-                   "(docs/kcmap.md, 'The maps file'); derived on first use, 5-15 s, "
+                   "(docs/kcmap.md, 'The maps file'); derived on first use, 15-25 s, "
                    "then read from the cache")
     g = p.add_argument_group("the maps' static alignment (with --maps: the maps are measured "
                              "on the car with it, as --model kcmap runs with it)")
@@ -142,7 +142,7 @@ def write_map_file(args, veh) -> int:
                          "report", source="--maps")
     path = check_output_file(args.maps, "--maps", (".json",))
     if not args.json:
-        print("K&C maps: reading the cache or measuring them on the rig (5-15 s) ...",
+        print("K&C maps: reading the cache or measuring them on the rig (15-25 s) ...",
               file=sys.stderr, flush=True)
     maps = vehicle_maps(veh, args.suspension, alignment_from_args(args))
     with transaction():

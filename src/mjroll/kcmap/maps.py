@@ -407,7 +407,7 @@ def _solve_on_tyre_points(rig, loads: dict, pad_dz_m: dict | None = None) -> Non
 
 def derive_maps(suspension: str = "compliant", overrides: dict | None = None,
                 progress=None, alignment=None) -> KcMaps:
-    """Measure the maps on the rig (module docstring); a few hundred static solves, 5-15 s.
+    """Measure the maps on the rig (module docstring); a few hundred static solves, 15-25 s.
     ``progress(fraction)`` is called as the solves go."""
     from scipy.interpolate import CubicSpline
 
