@@ -291,7 +291,7 @@ def contact_share(maps, params, dt_s: float) -> np.ndarray:
     longitudinal (``k = C_kappa F_z / sigma_x``) and lateral (``C_alpha F_z / sigma_y``)
     directions at the design loads: with it a held wheel's tyre and the compliance
     settle in one step, and a rolling one (the low-speed damper off) in a few, without
-    the overshoot an explicit step has where ``C_p k`` exceeds 1 (the rear's is about 4).
+    the overshoot an explicit step has where ``C_p k`` exceeds 1 (the rear's is 4.5).
 
     ``params``: :class:`mjroll.multibody.tyre_element.TyreElementParams`; ``dt_s`` the
     step, s."""
