@@ -769,7 +769,7 @@ def build_maps(item) -> str:
 def prebuild_maps(specs: Sequence[RunSpec], workers: int,
                   log: Callable[[str], None] | None = None) -> None:
     """Derive the K&C maps of the distinct suspensions of the K&C-map vehicle's runs in
-    ``specs`` that are not in the disk cache yet (about 10 s each; a study that varies a
+    ``specs`` that are not in the disk cache yet (about 20 s each; a study that varies a
     bushing has one per sample) on up to ``workers`` processes, before the runs: else the
     workers, each starting with runs of the same suspension, would each derive its maps."""
     from mjroll.kcmap.maps import maps_cached

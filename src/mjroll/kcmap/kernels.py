@@ -11,11 +11,16 @@ interpreted):
    law every steering period (:func:`mjroll.driver.steering_law`: the rack ``r``);
 2. per wheel, from the maps (:mod:`mjroll.kcmap.maps`; cubic in the travel, linear in the
    rack): the wheel centre ``C(z, r) + dC``, the carrier's rotation ``phi(z, r) + dphi``
-   (``dC``, ``dphi`` the compliance under the last step's carrier loads), the spin axis
+   (``dC``, ``dphi`` the compliance under the last step's carrier loads: the rig's
+   matrices interpolated in the axle's mean travel, and the braked carrier's wind-up beyond
+   them from its table, in the axle's mean moment about the spin axis), the spin axis
    ``a = exp([phi]x) R_shim e_y``, the Jacobians ``dC/dz`` and ``omega = J_l(phi) dphi/dz``,
    the suspension's force ``Q_s(z, r)`` with the anti-roll bar and the wheel damping
    ``c(z, r)``; the tyre element's frames (the wheel centre, spin axis, velocities:
-   ``v_C = R (V + w x C + dC/dz zdot)``, ``omega_w = R (w + omega zdot) + thetadot a``);
+   ``v_C = R (V + w x C + dC/dz zdot + dC')``, ``omega_w = R (w + omega zdot + omega')
+   + thetadot a``, ``dC'`` and ``omega'`` the compliance's motion as the tyres see it:
+   its deflection passed on at the share ``cfa`` a step, the implicit step of the tyre's
+   contact spring in series with the compliance);
 3. the multibody loop's kernels (:mod:`mjroll.multibody.stepper`): the driver, the tyre
    elements on those frames, drag, the energy sums, a row;
 4. the dynamics: the generalised forces of the tyres' wrenches through the maps'
@@ -30,7 +35,8 @@ interpreted):
    and regularisers from the model's ``solref``/``solimp``; projected Gauss-Seidel on their
    4 x 4 Delassus matrix); MuJoCo's Euler step, ``qvel += dt qacc``, positions at the new
    velocity (the quaternion as ``mju_quatIntegrate``);
-5. the carrier loads for the next step's compliance.
+5. the carrier loads for the next step's compliance (the tyre's, and the travel's mass's
+   weight and inertia across the body's z axis).
 """
 
 from __future__ import annotations
@@ -84,7 +90,7 @@ class KcArrays(NamedTuple):
     line0: IVec        # (4,) -1: the corner's maps follow the rack; else its one line
     wc0: FMat          # (4, 3) design wheel centres
     shim: FMat         # (4, 9) static toe and camber: the wheel's rotation, row-major
-    comp: FMat         # (24, 10) compliance per axle (12 rows each)
+    comp: FMat         # (ncz 24, 10) compliance per travel and axle (12 rows each)
     kbar: FVec         # (2,) anti-roll bars, N/m of left-right travel difference
     # the masses
     m_c: float
@@ -145,6 +151,26 @@ class KcArrays(NamedTuple):
     rec_row: IVec      # (1,)
     mval: FMat         # (4, NQ) this step's map values per corner
     mder: FMat         # (4, NQ) and their derivatives along the travel
+    # the compliance's travel grid: an axle's mean travel cz0 + k / ihcz
+    cz0: float
+    ihcz: float
+    ncz: int
+    # the wind-up beyond the linear compliance: per axle's mean moment about the spin axis
+    # wm0 + k / ihwm, the rows of both wheels
+    wm0: float
+    ihwm: float
+    nwm: int
+    wrem: FMat         # (nwm 2, 12)
+    # the compliance's motion as the tyres see it: each step a share cfa of the deflection
+    # not yet passed on (the implicit step of the tyre's contact spring in series with the
+    # suspension's compliance at the contact point), dfc the deflection passed on, dvr its
+    # rate this step
+    cfa: FVec          # (4,)
+    dfc: FMat          # (4, 6) dphi (3), dC (3)
+    dvr: FMat          # (4, 6)
+    dvw: FMat          # (4, 6) that motion in the world: the wheel's angular velocity (3),
+    #                    its centre's velocity (3)
+    cwork: FVec        # (1,) the tyres' work on that motion (the compliance's energy), J
 
 
 #: the :class:`KcArrays` of a binding (compiled code: a Bound, mjroll.compiled.reader)
@@ -335,7 +361,7 @@ def body_pose(K, L):
 
 
 @kernel
-def wheel_frames(K, L):
+def wheel_frames(K, L, dt):
     """Step 2 of the module docstring for every wheel: maps, compliance, the element's
     frames, the springs' and dampers' rates."""
     R = K.Rb
@@ -354,13 +380,55 @@ def wheel_frames(K, L):
     V1 = R[1] * vw0 + R[4] * vw1 + R[7] * vw2
     V2 = R[2] * vw0 + R[5] * vw1 + R[8] * vw2
     rack = K.rack[0]
-    # the compliance's deflections from the last step's loads (per axle, both wheels)
+    # the compliance's deflections from the last step's loads (per axle, both wheels), the
+    # matrix interpolated in the axle's mean travel, the wind-up's remainder added
     for a in range(2):
+        zm = 0.5 * (L.qpos[K.zq[2 * a]] + L.qpos[K.zq[2 * a + 1]])
+        u = (zm - K.cz0) * K.ihcz
+        kz = int(math.floor(u))
+        if kz < 0:
+            kz = 0
+        elif kz > K.ncz - 2:
+            kz = K.ncz - 2
+        wz = u - kz
+        if wz < 0.0:
+            wz = 0.0
+        elif wz > 1.0:
+            wz = 1.0
+        b0 = 24 * kz + 12 * a
+        b1 = b0 + 24
+        # the wind-up's remainder at the axle's mean moment about the spin axis
+        u = (0.5 * (K.load[2 * a, 3] + K.load[2 * a + 1, 3]) - K.wm0) * K.ihwm
+        km = int(math.floor(u))
+        if km < 0:
+            km = 0
+        elif km > K.nwm - 2:
+            km = K.nwm - 2
+        wm = u - km
+        if wm < 0.0:
+            wm = 0.0
+        elif wm > 1.0:
+            wm = 1.0
+        m0 = 2 * km + a
+        m1 = m0 + 2
         for row in range(12):
-            s = 0.0
+            s = K.wrem[m0, row] + wm * (K.wrem[m1, row] - K.wrem[m0, row])
             for col in range(10):
-                s += K.comp[12 * a + row, col] * K.load[2 * a + col // 5, col % 5]
+                cc = K.comp[b0 + row, col] + wz * (K.comp[b1 + row, col]
+                                                   - K.comp[b0 + row, col])
+                s += cc * K.load[2 * a + col // 5, col % 5]
             K.defl[2 * a + row // 6, row % 6] = s
+    # the deflection's motion the tyres see: the multibody car's contact patch moves with
+    # its bushings' deflection, so that a held wheel's tyre spring acts in series with the
+    # suspension's compliance (a locked-in force after a stop relaxes into both)
+    for i in range(4):
+        for k in range(6):
+            dd = 0.0
+            if dt > 0.0:
+                dd = K.cfa[i] * (K.defl[i, k] - K.dfc[i, k])
+                K.dfc[i, k] += dd
+                dd = dd / dt
+            K.dvr[i, k] = dd
     for i in range(4):
         z = L.qpos[K.zq[i]]
         if z < K.zrange[0]:
@@ -408,6 +476,11 @@ def wheel_frames(K, L):
         K.om[i, 0] = o0
         K.om[i, 1] = o1
         K.om[i, 2] = o2
+        k0, k1, k2 = left_jacobian_times(p0, p1, p2, K.dvr[i, 0], K.dvr[i, 1], K.dvr[i, 2])
+        for k in range(3):
+            K.dvw[i, k] = R[3 * k] * k0 + R[3 * k + 1] * k1 + R[3 * k + 2] * k2
+            K.dvw[i, 3 + k] = (R[3 * k] * K.dvr[i, 3] + R[3 * k + 1] * K.dvr[i, 4]
+                               + R[3 * k + 2] * K.dvr[i, 5])
         c0 = K.wc0[i, 0] + dx + K.defl[i, 3]
         c1 = K.wc0[i, 1] + dy + K.defl[i, 4]
         c2 = K.wc0[i, 2] + z + K.defl[i, 5]
@@ -419,13 +492,13 @@ def wheel_frames(K, L):
         K.dC[i, 2] = 1.0
         # velocities, body frame: the centre V + w x C + dC/dz zdot; the wheel's angular
         # velocity w + omega zdot + thetadot a
-        u0 = V0 + w1 * c2 - w2 * c1 + ddx * zdot
-        u1 = V1 + w2 * c0 - w0 * c2 + ddy * zdot
-        u2 = V2 + w0 * c1 - w1 * c0 + zdot
+        u0 = V0 + w1 * c2 - w2 * c1 + ddx * zdot + K.dvr[i, 3]
+        u1 = V1 + w2 * c0 - w0 * c2 + ddy * zdot + K.dvr[i, 4]
+        u2 = V2 + w0 * c1 - w1 * c0 + zdot + K.dvr[i, 5]
         td = L.qvel[K.td[i]]
-        e0 = w0 + o0 * zdot + td * a0
-        e1 = w1 + o1 * zdot + td * a1
-        e2 = w2 + o2 * zdot + td * a2
+        e0 = w0 + o0 * zdot + td * a0 + k0
+        e1 = w1 + o1 * zdot + td * a1 + k1
+        e2 = w2 + o2 * zdot + td * a2 + k2
         # to the world: the element's frames (cvel about the body's origin)
         b = K.wb[i]
         j = K.tj[i]
@@ -468,9 +541,10 @@ def wheel_frames(K, L):
 
 @kernel
 def potential(K, L):
-    """The energy held by the suspension's springs and bars in this state, J (the part of
-    the potential energy MuJoCo's ``mj_energyPos`` does not see)."""
-    u = 0.0
+    """The energy held by the suspension's springs and bars in this state, and by its
+    compliance (the tyres' work on its motion), J (the part of the potential energy
+    MuJoCo's ``mj_energyPos`` does not see)."""
+    u = K.cwork[0]
     for i in range(4):
         u += spring_potential(K, i, L.qpos[K.zq[i]], K.rack[0])
     for a in range(2):
@@ -859,7 +933,7 @@ def dynamics(K, L, A, dt):
     for i in range(4):
         L.qpos[K.zq[i]] += dt * L.qvel[K.zd[i]]
         L.qpos[K.tq[i]] += dt * L.qvel[K.td[i]]
-    carrier_loads(K, A)
+    carrier_loads(K, A, L)
 
 
 @kernel
@@ -923,13 +997,25 @@ def schur_solve(M, b, X, row):
 
 
 @kernel
-def carrier_loads(K, A):
+def carrier_loads(K, A, L):
     """The loads each carrier took this step (body frame): the tyre's horizontal force at
-    the wheel centre, the moments the bearing passes on (of that force about the centre and
-    the aligning moment, across the spin axis) and the brake's reaction about the spin
-    axis."""
+    the wheel centre with what the travel's mass adds there (its weight's share across the
+    body's z axis and its inertia, ``m_u (g - a_C)``: the links that carry the wheel
+    accelerate it with the body, the rig's tests have neither), the moments the bearing
+    passes on (of the tyre's force about the centre and the aligning moment, across the
+    spin axis) and the brake's reaction about the spin axis."""
     R = K.Rb
     pd = A.pend
+    # the body's acceleration (its origin's, body frame) and angular velocity and
+    # acceleration, for the wheel centres' accelerations; gravity in the body frame
+    q = L.qacc
+    ao0 = R[0] * q[0] + R[3] * q[1] + R[6] * q[2]
+    ao1 = R[1] * q[0] + R[4] * q[1] + R[7] * q[2]
+    w0 = L.qvel[3]
+    w1 = L.qvel[4]
+    w2 = L.qvel[5]
+    gb0 = R[0] * K.g_w[0] + R[3] * K.g_w[1] + R[6] * K.g_w[2]
+    gb1 = R[1] * K.g_w[0] + R[4] * K.g_w[1] + R[7] * K.g_w[2]
     for i in range(4):
         fw0 = pd[i, 0] + pd[i, 3] + pd[i, 6]
         fw1 = pd[i, 1] + pd[i, 4] + pd[i, 7]
@@ -950,11 +1036,50 @@ def carrier_loads(K, A):
         s1 = K.aB[i, 1]
         s2 = K.aB[i, 2]
         ms = m0 * s0 + m1 * s1 + m2 * s2 + K.lam[i]
-        K.load[i, 0] = F0
-        K.load[i, 1] = F1
+        # the wheel centre's acceleration across the body's z axis: a_O + dw x r + w x (w x r)
+        r0 = K.Cl[i, 0]
+        r1 = K.Cl[i, 1]
+        r2 = K.Cl[i, 2]
+        x0 = w1 * r2 - w2 * r1
+        x1 = w2 * r0 - w0 * r2
+        x2 = w0 * r1 - w1 * r0
+        ac0 = ao0 + q[4] * r2 - q[5] * r1 + w1 * x2 - w2 * x1
+        ac1 = ao1 + q[5] * r0 - q[3] * r2 + w2 * x0 - w0 * x2
+        K.load[i, 0] = F0 + K.m_u[i] * (gb0 - ac0)
+        K.load[i, 1] = F1 + K.m_u[i] * (gb1 - ac1)
         K.load[i, 2] = m0 - ms * s0
         K.load[i, 3] = m1 - ms * s1
         K.load[i, 4] = m2 - ms * s2
+
+
+@kernel(inline=True)
+def compliance_work(K, A, L):
+    """Half of a step's work of the tyres' forces and moments (the element's ``pend``) on
+    the compliance's motion (``dvw``), as the element books it (a step's forces times the
+    mean of its start and end velocities): the energy the compliance takes, which the
+    vehicle's dofs do not hold; booked as the springs' (the loop's ``work_spring_J``) and
+    held as their energy (:func:`potential`)."""
+    pd = A.pend
+    for i in range(4):
+        hdt = 0.5 * pd[i, 21]
+        if hdt > 0.0:
+            f0 = pd[i, 0] + pd[i, 3] + pd[i, 6]
+            f1 = pd[i, 1] + pd[i, 4] + pd[i, 7]
+            f2 = pd[i, 2] + pd[i, 5] + pd[i, 8]
+            o0 = K.dvw[i, 0]
+            o1 = K.dvw[i, 1]
+            o2 = K.dvw[i, 2]
+            r0 = pd[i, 9]
+            r1 = pd[i, 10]
+            r2 = pd[i, 11]
+            v0 = K.dvw[i, 3] + o1 * r2 - o2 * r1
+            v1 = K.dvw[i, 4] + o2 * r0 - o0 * r2
+            v2 = K.dvw[i, 5] + o0 * r1 - o1 * r0
+            p = f0 * v0 + f1 * v1 + f2 * v2
+            for k in range(3):
+                p += (pd[i, 12 + k] + pd[i, 15 + k] + pd[i, 18 + k]) * K.dvw[i, k]
+            K.cwork[0] += p * hdt
+            L.work_spring_J[0] -= p * hdt
 
 
 # -------------------------------------------------------------------- the whole step
@@ -966,9 +1091,12 @@ def kc_pre(A, L, D, K, S, dt):
     angle = S.angle[0]
     if K.steer_on[0] != 0 and dt > 0.0 and L.step[0] % K.steer_every == 0:
         steer(K, S, L, A)
-    wheel_frames(K, L)
+    wheel_frames(K, L, dt)
     if L.record_next[0] != 0:
         record(K, L, angle)
+    # the second half of the last step's work on the compliance's motion (the element
+    # settles its own in loop_pre, with these frames)
+    compliance_work(K, A, L)
     loop_pre(A, L, D, dt)
 
 
@@ -976,6 +1104,7 @@ def kc_pre(A, L, D, K, S, dt):
 def kc_post(A, L, K, dt):
     """After the tyre model: the multibody loop's phase 2, the dynamics and the step."""
     loop_post(A, L, dt)
+    compliance_work(K, A, L)
     if dt > 0.0:
         dynamics(K, L, A, dt)
 

@@ -135,12 +135,15 @@ class KcStepper(Stepper):
             every = 1
         self.steer_rate_hz = plant.steer_rate_hz if steer_on else 0.0
         zq = [int(model.jnt_qposadr[jid[("travel", c)]]) for c in hp.CORNERS]
+        cz = maps.compliance_travel_m
+        wm = maps.windup_my_Nm
         self.K = K = kk.KcArrays(
             z0=float(z[0]), hz=hz, ihz=1.0 / hz, nz=len(z), r0=float(r[0]), hr=hr,
             ihr=1.0 / hr, nr=len(r), coef=plant.coef, ucum=plant.ucum,
             line0=iv([-1 if hp.axle_of(c) == "front" else k0 for c in hp.CORNERS]),
             wc0=np.array([model.body_pos[b] for b in hub], dtype=float),
-            shim=shim, comp=np.ascontiguousarray(maps.compliance.reshape(24, 10)),
+            shim=shim, comp=np.ascontiguousarray(
+                maps.compliance_by_travel.reshape(24 * len(cz), 10)),
             kbar=np.array(maps.anti_roll_Npm, dtype=float), m_c=float(model.body_mass[ch]),
             com_c=np.array(model.body_ipos[ch], dtype=float), I_c=I_c.reshape(-1).copy(),
             m_u=np.array([model.body_mass[h] + model.body_mass[w] for h, w in zip(hub, wheel)]),
@@ -164,7 +167,12 @@ class KcStepper(Stepper):
             steer_every=int(every),
             sw_gain=1.0 / (plant.steering_ratio * steering_gain_rad_per_m()),
             hand_work=np.zeros(1), rec=np.zeros((max(1, rows), len(kk.REC_COLUMNS))),
-            rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)))
+            rec_row=iv([0]), mval=np.zeros((4, kk.NQ)), mder=np.zeros((4, kk.NQ)),
+            cz0=float(cz[0]), ihcz=1.0 / float(cz[1] - cz[0]), ncz=len(cz),
+            wm0=float(wm[0]), ihwm=1.0 / float(wm[1] - wm[0]), nwm=len(wm),
+            wrem=np.ascontiguousarray(maps.windup_remainder.reshape(2 * len(wm), 12)),
+            cfa=contact_share(maps, tyres.params, dt), dfc=np.zeros((4, 6)),
+            dvr=np.zeros((4, 6)), dvw=np.zeros((4, 6)), cwork=np.zeros(1))
         self.S = S
         self.steer = steer_on
         self.controller = plant.controller
@@ -278,6 +286,42 @@ def check_vehicle(vehicle) -> None:
     check(vehicle)
 
 
+def contact_share(maps, params, dt_s: float) -> np.ndarray:
+    """Per wheel the share of the compliance's not yet passed on deflection that a step
+    passes on to the tyre (:class:`mjroll.kcmap.kernels.KcArrays` ``cfa``): the implicit
+    step of the tyre's contact spring, rate ``k`` and low-speed damper ``c``, in series
+    with the suspension's compliance at the contact point ``C_p`` (a force at the design
+    contact point, the wheel held), ``1 / (1 + C_p (k + c / dt))`` of the stiffer of the
+    longitudinal (``k = C_kappa F_z / sigma_x``) and lateral (``C_alpha F_z / sigma_y``)
+    directions at the design loads: with it a held wheel's tyre and the compliance
+    settle in one step, and a rolling one (the low-speed damper off) in a few, without
+    the overshoot an explicit step has where ``C_p k`` exceeds 1 (the rear's is 4.5).
+
+    ``params``: :class:`mjroll.multibody.tyre_element.TyreElementParams`; ``dt_s`` the
+    step, s."""
+    out = np.zeros(4)
+    for i, c in enumerate(hp.CORNERS):
+        a, wi = (0 if hp.axle_of(c) == "front" else 1), i % 2
+        r = maps.contact_offset_m[i]
+        fz = float(maps.rig["design_pad_force_N"][c])
+        worst = 0.0
+        for e, k, damp in (
+                (0, params.slip_stiffness_per_N * fz / params.relaxation_long_m,
+                 params.low_speed_damping_long_Nspm),
+                (1, params.cornering_stiffness_per_N * fz / params.relaxation_lat_m,
+                 params.low_speed_damping_lat_Nspm)):
+            f = np.zeros(3)
+            f[e] = 1.0
+            load = np.zeros(10)
+            load[5 * wi:5 * wi + 2] = f[:2]
+            load[5 * wi + 2:5 * wi + 5] = np.cross(r, f)
+            dX = maps.compliance[a] @ load
+            cp = dX[6 * wi + 3:6 * wi + 6] + np.cross(dX[6 * wi:6 * wi + 3], r)
+            worst = max(worst, max(0.0, float(cp[e])) * (k + damp / dt_s))
+        out[i] = 1.0 / (1.0 + worst)
+    return out
+
+
 def _mb_alignment(alignment):
     from mjroll.vehicle import Alignment
 
@@ -292,7 +336,7 @@ def _mb_alignment(alignment):
 #: deriving the maps of a vehicle on the multibody car's rig
 #: (``python benchmarks/bench_kcmap.py --fresh-maps``): the notices' estimates
 COMPILE_ESTIMATE_S = 26.0
-DERIVE_ESTIMATE_S = 10.0
+DERIVE_ESTIMATE_S = 20.0
 
 
 def prepare(cycle, vehicle, tyre, alignment, options):
