@@ -214,6 +214,8 @@ def part_studies(a, tmp, env):
 def part_kcmap(a, tmp, env):
     args = ("run", "ftp75", "--toe", "0.2", "--camber", "-1", "--json")
     out = {"first": [], "runs": []}
+    log("kcmap: warm-up (its kernels and maps into this run's cache)")
+    mjroll(*args, "--model", "kcmap", "--quiet", "--out", Path(tmp) / "kc_warm", env=env)
     for i in range(a.repeat):
         cache = Path(tmp) / f"kc_empty{i}"
         cache.mkdir()

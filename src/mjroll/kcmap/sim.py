@@ -335,7 +335,7 @@ def _mb_alignment(alignment):
 #: kernels on an empty cache (``python benchmarks/bench_compile.py --mode kcmap``), and
 #: deriving the maps of a vehicle on the multibody car's rig
 #: (``python benchmarks/bench_kcmap.py --fresh-maps``): the notices' estimates
-COMPILE_ESTIMATE_S = 26.0
+COMPILE_ESTIMATE_S = 30.0
 DERIVE_ESTIMATE_S = 20.0
 
 
@@ -343,14 +343,59 @@ def prepare(cycle, vehicle, tyre, alignment, options):
     """The inputs the multibody loop would refuse, refused before any work, then the
     vehicle's kernels compiled (or loaded from the disk cache) in a background thread
     (:class:`mjroll.compiled.Warmup`) while the run derives or loads its maps and computes
-    its conventional reference; :func:`mjroll.multibody.sim.simulate` waits for it."""
+    its conventional reference; :func:`mjroll.multibody.sim.simulate` waits for it. On a
+    first run the EBM table and then the maps are built by another process while this one
+    compiles (:func:`_maps_in_a_process`)."""
     from mjroll.multibody import sim as mb
 
+    _check_options(options)
     mb._check_inputs(cycle, vehicle, options)
     warm = kernel_warmup()
     if warm is not None and warm.compiling:
         mb._ebm_table_in_a_process(tyre)
+        _maps_in_a_process(vehicle, _suspension(vehicle, options))
     return warm
+
+
+def _suspension(vehicle, options) -> str:
+    spec = getattr(vehicle, "suspension", None)
+    return options.get("suspension") or (spec.model if spec is not None else "compliant")
+
+
+def _check_options(options) -> None:
+    if options.get("frame_sampler") is not None:
+        raise InputError("the K&C-map vehicle has no linkage to draw in a Rerun recording; "
+                         "record the multibody car (--model multibody)", source="--rerun")
+    if options.get("step_mode") not in (None, "python", "interpreted"):
+        raise InputError("the K&C-map vehicle steps itself (compiled or interpreted)",
+                         source="step_mode")
+
+
+def _maps_in_a_process(vehicle, suspension: str) -> None:
+    """The maps of ``vehicle`` (not in the disk cache yet) derived by another process while
+    this one compiles the kernels in a thread, and waited for: the rig's solves are Python
+    between short MuJoCo calls, which beside the compile in a thread would take turns with
+    it for the interpreter rather than run beside it. The run then loads them from the
+    cache; should the other process fail, the run derives them itself (and reports what
+    went wrong)."""
+    import pickle
+    import subprocess
+    import sys
+
+    from mjroll.resources import cache_root
+
+    if cache_root() is None or maps_cached(vehicle, suspension):
+        return
+    try:
+        payload = pickle.dumps((vehicle, suspension))
+    except Exception:   # a vehicle that does not pickle: derived where it is needed
+        return
+    _c.announce("deriving the K&C maps of this vehicle on the multibody car's rig (once",
+                DERIVE_ESTIMATE_S)
+    subprocess.run([sys.executable, "-c", "import pickle, sys; "
+                    "from mjroll.kcmap.maps import vehicle_maps; "
+                    "vehicle_maps(*pickle.load(sys.stdin.buffer))"], input=payload,
+                   capture_output=True, check=False)
 
 
 def kernel_warmup():
@@ -373,15 +418,9 @@ def simulate(cycle, vehicle, tyre, alignment, options=None):
     from mjroll.multibody import sim as mb
 
     options = dict(options or {})
-    if options.get("frame_sampler") is not None:
-        raise InputError("the K&C-map vehicle has no linkage to draw in a Rerun recording; "
-                         "record the multibody car (--model multibody)", source="--rerun")
-    if options.get("step_mode") not in (None, "python", "interpreted"):
-        raise InputError("the K&C-map vehicle steps itself (compiled or interpreted)",
-                         source="step_mode")
+    _check_options(options)
     options.pop("step_mode", None)
-    spec = getattr(vehicle, "suspension", None)
-    suspension = options.get("suspension") or (spec.model if spec is not None else "compliant")
+    suspension = _suspension(vehicle, options)
     align = _mb_alignment(alignment)
     if not maps_cached(vehicle, suspension):
         _c.announce("deriving the K&C maps of this vehicle on the multibody car's rig "
