@@ -216,6 +216,9 @@ SENSITIVITY_STUDIES = (
     ("halfcar_thermal_off", "halfcar", "sobol", 64, "off", ("morris", 4)),
     ("halfcar_cold_start", "halfcar", "sobol", 32, "cold", ("morris", 4)),
     ("multibody_thermal_off", "multibody", "morris", 4, "off", None),
+    # the K&C-map vehicle (--model kcmap) runs fast enough for the Sobol' indices the
+    # multibody car can only be screened for
+    ("kcmap_thermal_off", "kcmap", "sobol", 64, "off", None),
 )
 #: What acts with the thermal model off (the rest of the default table does not).
 _THERMAL_OFF_KINDS = ("toe_", "camber_", "body.", "tyre.params.", "suspension.")
@@ -251,6 +254,9 @@ SENSITIVITY_ROWS = (
     ("4. toe effect (thermal off)", "multibody_thermal_off", "toe_effect_rel"),
     ("rolling loss (thermal off)", "halfcar_thermal_off", "rolling_loss_J"),
     ("rolling loss (thermal off)", "multibody_thermal_off", "rolling_loss_J"),
+    ("1. proposed vs conventional (thermal off)", "kcmap_thermal_off", "rolling_loss_rel_diff"),
+    ("4. toe effect (thermal off)", "kcmap_thermal_off", "toe_effect_rel"),
+    ("rolling loss (thermal off)", "kcmap_thermal_off", "rolling_loss_J"),
     ("cold start against thermal off", "halfcar_cold_start", "cold_vs_thermal_off_rel"),
     ("cold start against warm start", "halfcar_cold_start", "cold_start_penalty_rel"),
     ("4. toe effect (cold start)", "halfcar_cold_start", "toe_effect_rel"),
