@@ -72,9 +72,11 @@ DASK_CONNECT_TIMEOUT_S = 5.0
 # Estimated compute of one run, for progress estimates and the default number of workers:
 # (fixed s, s per simulated second) by model, measured on the 2-core machine
 # (benchmarks/bench_sweep.py; a multibody run is about 60-90x real time, a half-car run
-# about 25 000x). The progress bar rescales them by the runs that finished.
+# about 25 000x; the K&C-map vehicle's 1 528 NEDC runs of docs/kcmap.md, "Studies", took
+# 1.0 s of CPU each, its FTP-75 1.3-1.7 s). The progress bar rescales them by the runs
+# that finished.
 RUN_COST_S = {"halfcar": (0.03, 4e-5), "conventional": (0.02, 1e-5),
-              "multibody": (0.3, 0.0135), "kcmap": (0.3, 0.0012)}
+              "multibody": (0.3, 0.0135), "kcmap": (0.3, 0.0006)}
 # CPU time a worker takes to start: a fresh interpreter importing numpy, pandas and mjroll
 # (0.3 s), then the warm-up (0.15 s); measured 0.45-0.5 s.
 WORKER_START_S = 0.5
