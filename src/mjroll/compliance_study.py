@@ -254,13 +254,12 @@ def compliance_study(*, quick: bool = False, cycles=None, factors=None, vehicle=
     n = workers if workers is not None else (os.cpu_count() or 1)
     if model == "kcmap" and n > 1:
         from mjroll.kcmap.sim import kernel_warmup
-        from mjroll.sweep import prebuild
+        from mjroll.sweep import prebuild_suspensions
 
         warm = kernel_warmup()     # once here, not in every worker at once
         if warm is not None:
             warm.wait()
-        prebuild("mjroll.sweep:build_maps", [(t[2], t[3]) for t in tasks if t[0] == "run"
-                                             and t[1] is cyc_list[0]], n, "K&C maps")
+        prebuild_suspensions([(t[2], t[3]) for t in tasks if t[0] == "run"], n)
     res_sorted = _run_tasks([tasks[i] for i in order], n, progress,
                             [weights[i] for i in order], model)
     results = [None] * len(tasks)

@@ -770,27 +770,36 @@ def build_maps(item) -> str:
 
 def prebuild_maps(specs: Sequence[RunSpec], workers: int,
                   log: Callable[[str], None] | None = None) -> None:
-    """Derive the K&C maps of the distinct suspensions of the K&C-map vehicle's runs in
-    ``specs`` that are not in the disk cache yet (about 20 s each; a study that varies a
-    bushing has one per sample) on up to ``workers`` processes, before the runs: else the
-    workers, each starting with runs of the same suspension, would each derive its maps."""
-    from mjroll.kcmap.maps import maps_cached
+    """:func:`prebuild_suspensions` of the K&C-map vehicle's runs in ``specs``."""
     from mjroll.vehicle import load_vehicle
 
-    todo: dict = {}
     loaded: dict = {}
+    pairs = []
     for s in specs:
         if s.model != "kcmap":
             continue
         veh = s.vehicle_obj
         if veh is None:
-            veh = loaded.get(s.vehicle) or loaded.setdefault(s.vehicle, load_vehicle(s.vehicle))
-        variant = getattr(s, "suspension", None) or None
+            if s.vehicle not in loaded:
+                loaded[s.vehicle] = load_vehicle(s.vehicle)
+            veh = loaded[s.vehicle]
+        pairs.append((veh, getattr(s, "suspension", None) or None))
+    prebuild_suspensions(pairs, workers, log)
+
+
+def prebuild_suspensions(pairs, workers: int,
+                         log: Callable[[str], None] | None = None) -> None:
+    """Derive the K&C maps of the distinct suspensions of ``pairs`` ((vehicle, suspension
+    variant or None) each) that are not in the disk cache yet (about 20 s each; a study
+    that varies a bushing has one per sample) on up to ``workers`` processes, before the
+    runs: else the workers, each starting with runs of the same suspension, would each
+    derive its maps."""
+    from mjroll.kcmap.maps import maps_cached, maps_key
+
+    todo: dict = {}
+    for veh, variant in pairs:
         if not maps_cached(veh, variant):
-            spec = getattr(veh, "suspension", None)
-            ident = repr((variant, spec.model if spec is not None else None,
-                          spec.overrides() if spec is not None else None))
-            todo.setdefault(ident, (veh, variant))
+            todo.setdefault(maps_key(veh, variant), (veh, variant))
     if todo:
         prebuild("mjroll.sweep:build_maps", list(todo.values()), workers,
                  "K&C maps (one per suspension) on the multibody car's rig", log)

@@ -815,14 +815,11 @@ def maps_for(suspension: str = "compliant", overrides: dict | None = None, align
     the multibody car does; the returned maps carry ``alignment`` for that (and for the
     toe and camber of their file). Measured at the run's alignment instead (toe 0.2 deg,
     camber -1 deg: the rig's pads at the cambered wheels' contact points), FTP-75's rolling
-    loss differs by 2e-6 and the toe by 1e-4 deg RMS (docs/kcmap.md)."""
-    from mjroll.resources import cache_root
-
+    loss differs by 1e-7 and the toe by 2e-4 deg RMS (docs/kcmap.md)."""
     key = cache_key(suspension, overrides)
     got = _MEMORY.get(key)
     if got is None:
-        root = cache_root()
-        path = None if root is None else root / "kcmap" / f"{key}.npz"
+        path = _cache_path(key)
         if path is not None and path.is_file():
             try:
                 got = load_maps(path)
@@ -843,29 +840,40 @@ def maps_for(suspension: str = "compliant", overrides: dict | None = None, align
     return replace(got, alignment_rad=_alignment_dict(alignment or Alignment()))
 
 
-def _vehicle_key(vehicle, suspension: str | None) -> str:
+def _cache_path(key: str) -> Path | None:
+    """Where the maps of ``key`` are kept on disk (None: no disk cache)."""
+    from mjroll.resources import cache_root
+
+    root = cache_root()
+    return None if root is None else root / "kcmap" / f"{key}.npz"
+
+
+def suspension_of(vehicle, suspension: str | None = None) -> tuple[str, dict | None]:
+    """The suspension variant (``suspension``, else the vehicle's ``[suspension]`` model,
+    else compliant) and the overrides of ``vehicle`` that its maps are derived for."""
     spec = getattr(vehicle, "suspension", None)
     variant = suspension or (spec.model if spec is not None else "compliant")
-    return cache_key(variant, spec.overrides() if spec is not None else None)
+    return variant, (spec.overrides() if spec is not None else None)
+
+
+def maps_key(vehicle, suspension: str | None = None) -> str:
+    """The cache key of :func:`vehicle_maps` of these inputs (one per suspension)."""
+    return cache_key(*suspension_of(vehicle, suspension))
 
 
 def maps_cached(vehicle, suspension: str | None = None) -> bool:
     """True when :func:`vehicle_maps` of these inputs loads its maps (from this process's
     memory or the disk cache) rather than deriving them."""
-    from mjroll.resources import cache_root
-
-    key = _vehicle_key(vehicle, suspension)
-    root = cache_root()
-    return key in _MEMORY or (root is not None and (root / "kcmap" / f"{key}.npz").is_file())
+    key = maps_key(vehicle, suspension)
+    path = _cache_path(key)
+    return key in _MEMORY or (path is not None and path.is_file())
 
 
 def vehicle_maps(vehicle, suspension: str | None = None, alignment=None,
                  progress=None) -> KcMaps:
     """The maps of ``vehicle`` (:class:`mjroll.vehicle.Vehicle`): its ``[suspension]``
     variant (or ``suspension``) and overrides, for the static ``alignment``."""
-    spec = getattr(vehicle, "suspension", None)
-    variant = suspension or (spec.model if spec is not None else "compliant")
-    overrides = spec.overrides() if spec is not None else None
+    variant, overrides = suspension_of(vehicle, suspension)
     return maps_for(variant, overrides, alignment, progress=progress)
 
 

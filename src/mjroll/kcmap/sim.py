@@ -22,7 +22,7 @@ from mjroll import compiled as _c
 from mjroll.errors import InputError, SimulationError
 from mjroll.kcmap import kernels as kk
 from mjroll.kcmap import model as km
-from mjroll.kcmap.maps import KcMaps, maps_cached, vehicle_maps
+from mjroll.kcmap.maps import KcMaps, maps_cached, suspension_of, vehicle_maps
 from mjroll.multibody import hardpoints as hp
 from mjroll.multibody.stepper import Stepper
 from mjroll.multibody.tyre_element import evaluate_python_model
@@ -358,8 +358,7 @@ def prepare(cycle, vehicle, tyre, alignment, options):
 
 
 def _suspension(vehicle, options) -> str:
-    spec = getattr(vehicle, "suspension", None)
-    return options.get("suspension") or (spec.model if spec is not None else "compliant")
+    return suspension_of(vehicle, options.get("suspension"))[0]
 
 
 def _check_options(options) -> None:
